@@ -1,0 +1,12 @@
+//! myoteleop: HD-EMG calibration and supervised gesture control of an assistive mobile manipulator.
+//!
+//! The library is the whole product except the terminal: signal acquisition and processing,
+//! and (in later modules) protocols, learning, control, robot simulation and records.
+//! Nothing here draws to or reads from a terminal; `tui` is a thin shell over this core.
+
+pub mod cli;
+pub mod clock;
+pub mod gesture;
+pub mod paths;
+pub mod signal;
+pub mod tui;

@@ -1,0 +1,1 @@
+//! Acquisition thread (being written).

@@ -1,0 +1,318 @@
+//! The cleaning filters: a 20 Hz high-pass against motion artefact and drift, and a mains notch.
+//!
+//! *Design* is delegated: the Butterworth sections come from `sci-rs` (a port of
+//! `scipy.signal.butter(..., output='sos')`), the notch from the closed form of
+//! `scipy.signal.iirnotch`. *Running* them is ours: [`FilterBank`] steps every channel of a
+//! sample-major frame through the same cascade of transposed direct-form II biquads in lockstep,
+//! so the inner loop runs across channels and vectorises (AVX2 + FMA when the CPU has them). No
+//! crate offers a multichannel biquad cascade laid out that way, and per-channel scalar filtering
+//! (e.g. `sci_rs::sosfilt_item`) is several times slower. State is `f64` so that a 20 Hz pole
+//! 0.03 from the unit circle keeps scipy's float64 accuracy.
+//!
+//! The arithmetic per section is the same as scipy's `sosfilt` and `lfilter` (DF-II transposed),
+//! zero initial state, so a file processed here matches scipy to ~1e-12 relative.
+
+use sci_rs::signal::filter::design::{
+    DigitalFilter, FilterBandType, FilterOutputType, Sos, butter_dyn,
+};
+
+use super::SignalError;
+
+/// Default high-pass corner, from the paper's pipeline.
+pub const HIGHPASS_HZ: f64 = 20.0;
+/// Butterworth order of the high-pass.
+pub const HIGHPASS_ORDER: usize = 4;
+/// Quality factor of the mains notch (scipy's `iirnotch(f0, Q=30)`).
+pub const NOTCH_Q: f64 = 30.0;
+
+/// One second-order section, normalised so that `a0 = 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Biquad {
+    pub b: [f64; 3],
+    /// `a[0]` is 1.
+    pub a: [f64; 3],
+}
+
+impl From<&Sos<f64>> for Biquad {
+    fn from(s: &Sos<f64>) -> Self {
+        Biquad {
+            b: [s.b[0] / s.a[0], s.b[1] / s.a[0], s.b[2] / s.a[0]],
+            a: [1.0, s.a[1] / s.a[0], s.a[2] / s.a[0]],
+        }
+    }
+}
+
+fn check_band(name: &'static str, f_hz: f64, sample_rate_hz: f64) -> Result<(), SignalError> {
+    if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+        return Err(SignalError::invalid(
+            "sample rate",
+            sample_rate_hz,
+            "must be a positive number of hertz",
+        ));
+    }
+    if !(f_hz.is_finite() && f_hz > 0.0 && f_hz < sample_rate_hz / 2.0) {
+        return Err(SignalError::invalid(
+            name,
+            f_hz,
+            format!(
+                "must lie between 0 and the Nyquist frequency ({} Hz)",
+                sample_rate_hz / 2.0
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Butterworth design in sections, as `scipy.signal.butter(order, wn, btype, fs=fs, output='sos')`.
+pub fn butterworth(
+    order: usize,
+    band: FilterBandType,
+    corners_hz: &[f64],
+    sample_rate_hz: f64,
+) -> Result<Vec<Biquad>, SignalError> {
+    for &f in corners_hz {
+        check_band("filter corner", f, sample_rate_hz)?;
+    }
+    match butter_dyn(
+        order,
+        corners_hz.to_vec(),
+        Some(band),
+        Some(false),
+        Some(FilterOutputType::Sos),
+        Some(sample_rate_hz),
+    ) {
+        DigitalFilter::Sos(f) => Ok(f.sos.iter().map(Biquad::from).collect()),
+        _ => Err(SignalError::invalid(
+            "filter design",
+            format!("{order} {corners_hz:?}"),
+            "sci-rs did not return second-order sections",
+        )),
+    }
+}
+
+/// The 4th-order 20 Hz Butterworth high-pass of the pipeline.
+pub fn highpass(sample_rate_hz: f64) -> Result<Vec<Biquad>, SignalError> {
+    butterworth(
+        HIGHPASS_ORDER,
+        FilterBandType::Highpass,
+        &[HIGHPASS_HZ],
+        sample_rate_hz,
+    )
+}
+
+/// A second-order IIR notch, the closed form of `scipy.signal.iirnotch(f0, q, fs)`:
+/// bandwidth `f0/q` at −3 dB, unity gain far from `f0`.
+pub fn notch(f0_hz: f64, q: f64, sample_rate_hz: f64) -> Result<Biquad, SignalError> {
+    check_band("mains frequency", f0_hz, sample_rate_hz)?;
+    if !(q.is_finite() && q > 0.0) {
+        return Err(SignalError::invalid("notch Q", q, "must be positive"));
+    }
+    let w0 = 2.0 * f0_hz / sample_rate_hz; // as a fraction of Nyquist, scipy's convention
+    let bw = w0 / q * std::f64::consts::PI;
+    let w0 = w0 * std::f64::consts::PI;
+    // scipy: gb = 1/sqrt(2); beta = sqrt(1 - gb²)/gb * tan(bw/2) = tan(bw/2).
+    let beta = (bw / 2.0).tan();
+    let gain = 1.0 / (1.0 + beta);
+    let c = w0.cos();
+    Ok(Biquad {
+        b: [gain, -2.0 * gain * c, gain],
+        a: [1.0, -2.0 * gain * c, 2.0 * gain - 1.0],
+    })
+}
+
+/// The pipeline's cascade: high-pass sections, then (optionally) the mains notch.
+pub fn emg_cascade(sample_rate_hz: f64, mains_hz: Option<f64>) -> Result<Vec<Biquad>, SignalError> {
+    let mut s = highpass(sample_rate_hz)?;
+    if let Some(f0) = mains_hz {
+        s.push(notch(f0, NOTCH_Q, sample_rate_hz)?);
+    }
+    Ok(s)
+}
+
+/// A cascade of biquads applied to every channel of a sample-major stream, with per-channel state.
+///
+/// Non-finite input samples never reach the state: the channel's last finite value is held in
+/// their place and the event is counted in [`FilterBank::nonfinite_counts`], so one NaN from a
+/// flaky electrode cannot poison every later output of that channel.
+#[derive(Debug, Clone)]
+pub struct FilterBank {
+    sections: Vec<Biquad>,
+    n_channels: usize,
+    /// `z0[s * C + c]`, `z1[s * C + c]`: the two delay registers of section `s`, channel `c`.
+    z0: Vec<f64>,
+    z1: Vec<f64>,
+    held: Vec<f64>,
+    nonfinite: Vec<u64>,
+}
+
+impl FilterBank {
+    pub fn new(sections: Vec<Biquad>, n_channels: usize) -> Self {
+        let n = sections.len() * n_channels;
+        FilterBank {
+            sections,
+            n_channels,
+            z0: vec![0.0; n],
+            z1: vec![0.0; n],
+            held: vec![0.0; n_channels],
+            nonfinite: vec![0; n_channels],
+        }
+    }
+
+    pub fn n_channels(&self) -> usize {
+        self.n_channels
+    }
+
+    pub fn sections(&self) -> &[Biquad] {
+        &self.sections
+    }
+
+    /// Non-finite input samples seen per channel since creation (or the last reset).
+    pub fn nonfinite_counts(&self) -> &[u64] {
+        &self.nonfinite
+    }
+
+    /// Clears the non-finite counters (the filter state is kept).
+    pub fn reset_nonfinite_counts(&mut self) {
+        self.nonfinite.iter_mut().for_each(|n| *n = 0);
+    }
+
+    /// Filters whole frames of `input` into `output` (same length, a multiple of the channel count).
+    pub fn process(&mut self, input: &[f32], output: &mut [f64]) {
+        debug_assert_eq!(input.len(), output.len());
+        debug_assert_eq!(input.len() % self.n_channels.max(1), 0);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.process_avx2(input, output) };
+                return;
+            }
+        }
+        self.process_generic(input, output);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn process_avx2(&mut self, input: &[f32], output: &mut [f64]) {
+        self.process_generic(input, output)
+    }
+
+    #[inline(always)]
+    fn process_generic(&mut self, input: &[f32], output: &mut [f64]) {
+        let c = self.n_channels;
+        if c == 0 {
+            return;
+        }
+        for (fin, fout) in input.chunks_exact(c).zip(output.chunks_exact_mut(c)) {
+            for (((x, y), h), n) in fin
+                .iter()
+                .zip(fout.iter_mut())
+                .zip(self.held.iter_mut())
+                .zip(self.nonfinite.iter_mut())
+            {
+                let ok = x.is_finite();
+                let v = if ok { *x as f64 } else { *h };
+                *h = v;
+                *n += u64::from(!ok);
+                *y = v;
+            }
+            run_sections(&self.sections, &mut self.z0, &mut self.z1, fout);
+        }
+    }
+
+    /// Filters frames in place; for a second stage whose input is already finite.
+    pub fn process_in_place(&mut self, data: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.in_place_avx2(data) };
+                return;
+            }
+        }
+        self.in_place_generic(data);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn in_place_avx2(&mut self, data: &mut [f64]) {
+        self.in_place_generic(data)
+    }
+
+    #[inline(always)]
+    fn in_place_generic(&mut self, data: &mut [f64]) {
+        let c = self.n_channels;
+        if c == 0 {
+            return;
+        }
+        for frame in data.chunks_exact_mut(c) {
+            run_sections(&self.sections, &mut self.z0, &mut self.z1, frame);
+        }
+    }
+}
+
+/// One frame through every section, all channels in lockstep (DF-II transposed, as scipy).
+#[inline(always)]
+fn run_sections(sections: &[Biquad], z0: &mut [f64], z1: &mut [f64], frame: &mut [f64]) {
+    let c = frame.len();
+    for (s, sec) in sections.iter().enumerate() {
+        let z0 = &mut z0[s * c..(s + 1) * c];
+        let z1 = &mut z1[s * c..(s + 1) * c];
+        let [b0, b1, b2] = sec.b;
+        let [_, a1, a2] = sec.a;
+        for ((y, r0), r1) in frame.iter_mut().zip(z0.iter_mut()).zip(z1.iter_mut()) {
+            let x = *y;
+            let out = b0 * x + *r0;
+            *r0 = b1 * x - a1 * out + *r1;
+            *r1 = b2 * x - a2 * out;
+            *y = out;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn notch_has_unity_gain_far_from_mains_and_a_zero_at_mains() {
+        let n = notch(60.0, 30.0, 4000.0).unwrap();
+        let gain_at = |f: f64| {
+            let w = 2.0 * std::f64::consts::PI * f / 4000.0;
+            let (zr, zi) = (w.cos(), -w.sin()); // z^-1
+            let (z2r, z2i) = ((2.0 * w).cos(), -(2.0 * w).sin());
+            let num = (
+                n.b[0] + n.b[1] * zr + n.b[2] * z2r,
+                n.b[1] * zi + n.b[2] * z2i,
+            );
+            let den = (1.0 + n.a[1] * zr + n.a[2] * z2r, n.a[1] * zi + n.a[2] * z2i);
+            (num.0.hypot(num.1)) / (den.0.hypot(den.1))
+        };
+        assert!(gain_at(60.0) < 1e-9);
+        assert!((gain_at(0.0) - 1.0).abs() < 1e-12);
+        assert!((gain_at(300.0) - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn nan_is_held_and_counted_not_propagated() {
+        let mut fb = FilterBank::new(emg_cascade(4000.0, Some(60.0)).unwrap(), 2);
+        let mut input = vec![0.0f32; 2 * 400];
+        for (i, v) in input.iter_mut().enumerate() {
+            *v = ((i / 2) as f32 * 0.3).sin() * 50.0;
+        }
+        input[2 * 100] = f32::NAN;
+        input[2 * 101] = f32::INFINITY;
+        let mut out = vec![0.0; input.len()];
+        fb.process(&input, &mut out);
+        assert!(out.iter().all(|v| v.is_finite()));
+        assert_eq!(fb.nonfinite_counts(), &[2, 0]);
+    }
+
+    #[test]
+    fn bad_parameters_are_errors() {
+        assert!(highpass(0.0).is_err());
+        assert!(highpass(30.0).is_err()); // 20 Hz is above Nyquist of 15 Hz
+        assert!(notch(60.0, 30.0, 100.0).is_err());
+        assert!(notch(60.0, 0.0, 4000.0).is_err());
+    }
+}

@@ -1,0 +1,192 @@
+//! Electrode samples → cleaned signal → windows → RMS heatmaps, as one streaming object.
+//!
+//! The same [`Pipeline`] serves files (batch) and live streams: batch processing is streaming
+//! with one big chunk, so the two agree to the last bit however a stream is chunked.
+
+use super::SignalError;
+use super::filter::{FilterBank, NOTCH_Q, highpass, notch};
+use super::quality::QualityAccumulator;
+use super::window::{RmsWindow, WindowSpec, Windower};
+
+/// What the pipeline needs to know about a stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineConfig {
+    pub sample_rate_hz: f64,
+    pub n_channels: usize,
+    /// Mains frequency to notch (60 Hz in the Americas, 50 Hz elsewhere); `None` = no notch.
+    pub mains_hz: Option<f64>,
+}
+
+/// Streaming high-pass → notch → windowed RMS over every channel.
+#[derive(Debug, Clone)]
+pub struct Pipeline {
+    config: PipelineConfig,
+    highpass: FilterBank,
+    notch: Option<FilterBank>,
+    windower: Windower,
+    quality: Option<QualityAccumulator>,
+    scratch: Vec<f64>,
+}
+
+impl Pipeline {
+    /// Validates the configuration (rate > 0, corners below Nyquist, at least one channel).
+    pub fn new(config: PipelineConfig) -> Result<Self, SignalError> {
+        if config.n_channels == 0 {
+            return Err(SignalError::invalid(
+                "channel count",
+                0,
+                "must be at least 1",
+            ));
+        }
+        let spec = WindowSpec::for_rate(config.sample_rate_hz)?;
+        let hp = highpass(config.sample_rate_hz)?;
+        let notch = match config.mains_hz {
+            Some(f0) => Some(FilterBank::new(
+                vec![notch(f0, NOTCH_Q, config.sample_rate_hz)?],
+                config.n_channels,
+            )),
+            None => None,
+        };
+        Ok(Pipeline {
+            config,
+            highpass: FilterBank::new(hp, config.n_channels),
+            notch,
+            windower: Windower::new(spec, config.n_channels),
+            quality: None,
+            scratch: Vec::new(),
+        })
+    }
+
+    /// Also gathers per-channel contact-quality statistics (for the live monitor and donning).
+    pub fn with_quality(mut self) -> Self {
+        self.quality = Some(QualityAccumulator::new(
+            self.config.n_channels,
+            self.config.mains_hz.is_some(),
+        ));
+        self
+    }
+
+    pub fn config(&self) -> &PipelineConfig {
+        &self.config
+    }
+
+    pub fn window_spec(&self) -> WindowSpec {
+        self.windower.spec()
+    }
+
+    /// Samples consumed so far.
+    pub fn samples_seen(&self) -> u64 {
+        self.windower.samples_seen()
+    }
+
+    /// Non-finite input samples per channel since the start.
+    pub fn nonfinite_counts(&self) -> &[u64] {
+        self.highpass.nonfinite_counts()
+    }
+
+    /// The contact-quality statistics gathered since the last [`Pipeline::take_quality`].
+    pub fn quality(&self) -> Option<&QualityAccumulator> {
+        self.quality.as_ref()
+    }
+
+    /// Returns the gathered quality statistics and starts a new span.
+    pub fn take_quality(&mut self) -> Option<QualityAccumulator> {
+        let fresh = QualityAccumulator::new(self.config.n_channels, self.notch.is_some());
+        self.quality.as_mut().map(|q| std::mem::replace(q, fresh))
+    }
+
+    /// Consumes whole frames (sample-major µV); `emit` receives every window completed by them.
+    pub fn push(&mut self, frames: &[f32], emit: impl FnMut(RmsWindow)) {
+        let c = self.config.n_channels;
+        let n = frames.len() - frames.len() % c;
+        let frames = &frames[..n];
+        self.scratch.resize(n, 0.0);
+        let y = &mut self.scratch[..];
+        self.highpass.process(frames, y);
+        if let Some(q) = self.quality.as_mut() {
+            q.add_raw_and_highpassed(frames, y);
+        }
+        if let Some(nb) = self.notch.as_mut() {
+            nb.process_in_place(y);
+            if let Some(q) = self.quality.as_mut() {
+                q.add_cleaned(y);
+            }
+        }
+        self.windower.push(y, emit);
+    }
+
+    /// Batch form: every window of `frames`.
+    pub fn process_all(&mut self, frames: &[f32]) -> Vec<RmsWindow> {
+        let mut out = Vec::new();
+        self.push(frames, |w| out.push(w));
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> PipelineConfig {
+        PipelineConfig {
+            sample_rate_hz: 4000.0,
+            n_channels: 3,
+            mains_hz: Some(60.0),
+        }
+    }
+
+    #[test]
+    fn rejects_impossible_configurations() {
+        assert!(
+            Pipeline::new(PipelineConfig {
+                n_channels: 0,
+                ..cfg()
+            })
+            .is_err()
+        );
+        assert!(
+            Pipeline::new(PipelineConfig {
+                sample_rate_hz: 0.0,
+                ..cfg()
+            })
+            .is_err()
+        );
+        assert!(
+            Pipeline::new(PipelineConfig {
+                sample_rate_hz: -1.0,
+                ..cfg()
+            })
+            .is_err()
+        );
+        assert!(
+            Pipeline::new(PipelineConfig {
+                mains_hz: Some(3000.0),
+                ..cfg()
+            })
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn a_60hz_tone_is_notched_and_a_150hz_tone_passes() {
+        let mut p = Pipeline::new(PipelineConfig {
+            n_channels: 2,
+            ..cfg()
+        })
+        .unwrap();
+        let frames: Vec<f32> = (0..8000)
+            .flat_map(|i| {
+                let t = i as f64 / 4000.0;
+                [
+                    (100.0 * (2.0 * std::f64::consts::PI * 60.0 * t).sin()) as f32,
+                    (100.0 * (2.0 * std::f64::consts::PI * 150.0 * t).sin()) as f32,
+                ]
+            })
+            .collect();
+        let w = p.process_all(&frames);
+        let last = w.last().unwrap();
+        assert!(last.rms_uv[0] < 1.0, "mains left: {}", last.rms_uv[0]);
+        let sine_rms = 100.0 / 2f32.sqrt();
+        assert!((last.rms_uv[1] - sine_rms).abs() / sine_rms < 0.02);
+    }
+}

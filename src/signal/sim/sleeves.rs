@@ -1,0 +1,508 @@
+//! The simulated sleeves: a [`SignalSource`] that synthesises 256 channels of monopolar HD-EMG
+//! at 4 kHz from the anatomy, the participant and today's donning.
+//!
+//! Per arm, every muscle is a set of motor-unit pools scattered over its belly. Each pool emits
+//! independent band-limited (20–450 Hz) Gaussian noise — the interference pattern of many motor
+//! units — scaled by the muscle's activation, which follows the commanded gesture and effort
+//! through first-order activation dynamics (τ 40 ms rising, 80 ms falling) with a slow effort
+//! fluctuation (Ornstein–Uhlenbeck, 5 %, τ 0.5 s). A volume-conduction matrix maps pools to the
+//! 128 electrodes at today's placement. Each channel then adds amplifier and electrode noise,
+//! mains hum, electrode drift and motion artefact set by its contact impedance, and is clipped
+//! and quantised like the Intan RHD2164 ADC. Everything is deterministic from the seed.
+
+use std::sync::{Arc, Mutex};
+
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use sci_rs::signal::filter::design::FilterBandType;
+
+use super::anatomy::{MUSCLES, attenuation};
+use super::donning::{BadKind, Donning, Placement};
+use super::participant::{INTACT_MVC_AMPLITUDE_UV, Participant};
+use crate::gesture::Gesture;
+use crate::signal::amplifier::{INPUT_NOISE_UV_RMS, RAIL_UV, quantise_uv};
+use crate::signal::filter::{FilterBank, butterworth};
+use crate::signal::layout::{ELECTRODE_PITCH_MM, GRID_COLS, GRID_ROWS, grid_position};
+use crate::signal::{Arm, CHANNELS_PER_ARM, SignalError, SignalSource, StreamInfo};
+
+/// Sample rate of the sleeves' headstages.
+pub const SLEEVE_RATE_HZ: f64 = 4000.0;
+/// Motor-unit pools per muscle.
+pub const POOLS_PER_MUSCLE: usize = 6;
+/// Frames synthesised per internal block.
+const BLOCK_FRAMES: usize = 400;
+/// EMG band of the pool sources, Hz (surface EMG carries its power between about 20 and 450 Hz).
+pub const EMG_BAND_HZ: [f64; 2] = [20.0, 450.0];
+/// Activation and deactivation time constants, s (Zajac 1989 order of magnitude).
+pub const TAU_ACTIVATION_S: f64 = 0.040;
+pub const TAU_DEACTIVATION_S: f64 = 0.080;
+/// Resting muscle tone, fraction of activation.
+pub const REST_TONE: f64 = 0.01;
+/// Relative size and time constant of the slow effort fluctuation.
+pub const EFFORT_FLUCTUATION: f64 = 0.05;
+pub const EFFORT_FLUCTUATION_TAU_S: f64 = 0.5;
+/// Electrode (skin–electrode interface) noise per kΩ of contact impedance, µV RMS.
+pub const ELECTRODE_NOISE_UV_PER_KOHM: f64 = 0.04;
+/// Mains pickup: a floor plus a share proportional to contact impedance, µV amplitude.
+pub const MAINS_FLOOR_UV: f64 = 1.5;
+pub const MAINS_UV_PER_KOHM: f64 = 0.06;
+/// Electrode drift (half-cell potential wander): RMS at median impedance, µV, and its time scale.
+pub const DRIFT_UV_AT_MEDIAN: f64 = 15.0;
+pub const DRIFT_TAU_S: f64 = 2.0;
+/// Motion artefact per unit change of summed activation, µV, and its ring frequency, Hz.
+pub const ARTEFACT_UV_PER_ACTIVATION: f64 = 120.0;
+pub const ARTEFACT_HZ: f64 = 3.0;
+/// Broadband noise of a lifted electrode, µV RMS, and hum on a very-high-impedance one, µV.
+pub const LIFTED_NOISE_UV: f64 = 80.0;
+pub const BAD_MAINS_UV: f64 = 150.0;
+
+/// What one arm is attempting.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmCommand {
+    pub gesture: Gesture,
+    /// Effort as % of this gesture's maximum voluntary contraction.
+    pub effort_pct: f64,
+}
+
+impl ArmCommand {
+    pub const REST: ArmCommand = ArmCommand {
+        gesture: Gesture::Rest,
+        effort_pct: 0.0,
+    };
+}
+
+#[derive(Debug)]
+struct ControlState {
+    commands: [ArmCommand; 2],
+    redon: Option<Donning>,
+}
+
+/// A handle that steers the simulated participant while the source runs on another thread
+/// (the live monitor's keys, or the simulated study participant following cues).
+#[derive(Debug, Clone)]
+pub struct SimControl(Arc<Mutex<ControlState>>);
+
+impl SimControl {
+    fn lock(&self) -> std::sync::MutexGuard<'_, ControlState> {
+        // A poisoned lock only means another thread panicked mid-update of plain data.
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    /// Sets what `arm` attempts from the next block on.
+    pub fn set(&self, arm: Arm, cmd: ArmCommand) {
+        self.lock().commands[arm.index()] = cmd;
+    }
+    /// Sets both arms.
+    pub fn set_both(&self, cmd: ArmCommand) {
+        self.lock().commands = [cmd, cmd];
+    }
+    /// What `arm` is attempting now.
+    pub fn get(&self, arm: Arm) -> ArmCommand {
+        self.lock().commands[arm.index()]
+    }
+    /// Takes the sleeves off and puts them on again with `donning`.
+    pub fn redon(&self, donning: Donning) {
+        self.lock().redon = Some(donning);
+    }
+}
+
+/// Everything that defines a simulated recording.
+#[derive(Debug, Clone)]
+pub struct SleevesConfig {
+    pub sample_rate_hz: f64,
+    pub mains_hz: f64,
+    /// Seed of the stochastic signals (noise, drift, fluctuation).
+    pub seed: u64,
+    pub participant: Participant,
+    pub donning: Donning,
+}
+
+impl SleevesConfig {
+    /// The built-in demo: default participant, a random donning, 60 Hz mains.
+    pub fn demo(seed: u64) -> Self {
+        SleevesConfig {
+            sample_rate_hz: SLEEVE_RATE_HZ,
+            mains_hz: 60.0,
+            seed,
+            participant: Participant::study_default(seed),
+            donning: Donning::random(seed),
+        }
+    }
+}
+
+/// Per-channel electrical terms that depend on the contact.
+#[derive(Debug, Clone)]
+struct Contact {
+    gain: f32,
+    noise_uv: f32,
+    mains_sin: f32,
+    mains_cos: f32,
+    drift_uv: f64,
+    artefact_weight: f32,
+    fault: Option<BadKind>,
+}
+
+#[derive(Debug)]
+struct ArmModel {
+    arm: Arm,
+    mixing: DMatrix<f32>,
+    pool_muscle: Vec<usize>,
+    pool_gain: Vec<f64>,
+    bandpass: FilterBank,
+    band_norm: f64,
+    contacts: Vec<Contact>,
+    activation: [f64; MUSCLES.len()],
+    fluctuation: f64,
+    drift: Vec<[f64; 2]>,
+    artefact: [f64; 2],
+    last_total_target: f64,
+    white: Vec<f32>,
+    band: Vec<f64>,
+    sources: DMatrix<f32>,
+    mixed: DMatrix<f32>,
+    // Separate streams per purpose, each drawn in time order: output does not depend on how
+    // reads are chunked.
+    rng_pool: Xoshiro256PlusPlus,
+    rng_fluct: Xoshiro256PlusPlus,
+    rng_channel: Xoshiro256PlusPlus,
+    rng_drift: Xoshiro256PlusPlus,
+    donnings: u64,
+    seed: u64,
+}
+
+/// Pool positions on the unrolled forearm (mm) and depths, fixed for a person.
+fn pools(participant: &Participant, arm: Arm) -> Vec<(usize, f64, f64, f64)> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(
+        participant.anatomy_seed ^ ((arm.index() as u64 + 1) * 0x9e37_79b9),
+    );
+    let mut out = Vec::new();
+    for (m, site) in MUSCLES.iter().enumerate() {
+        for _ in 0..POOLS_PER_MUSCLE {
+            let x =
+                site.col * ELECTRODE_PITCH_MM + rng.random_range(-1.0..1.0) * site.half_width_mm;
+            let y =
+                site.row * ELECTRODE_PITCH_MM + rng.random_range(-1.0..1.0) * site.half_length_mm;
+            let depth = (site.depth_mm + rng.random_range(-2.0..2.0)).max(1.0);
+            out.push((m, x, y, depth));
+        }
+    }
+    out
+}
+
+/// Electrode `ch` at today's placement, mm on the unrolled forearm.
+fn electrode_position(p: &Placement, ch: usize) -> (f64, f64) {
+    let (r, c) = grid_position(ch);
+    let cx = (GRID_COLS as f64 - 1.0) / 2.0 * ELECTRODE_PITCH_MM;
+    let cy = (GRID_ROWS as f64 - 1.0) / 2.0 * ELECTRODE_PITCH_MM;
+    let (dx, dy) = (
+        c as f64 * ELECTRODE_PITCH_MM - cx,
+        r as f64 * ELECTRODE_PITCH_MM - cy,
+    );
+    let (s, co) = p.twist_rad.sin_cos();
+    (
+        cx + dx * co - dy * s + p.around_mm,
+        cy + dx * s + dy * co + p.along_mm,
+    )
+}
+
+impl ArmModel {
+    fn new(cfg: &SleevesConfig, arm: Arm) -> Result<Self, SignalError> {
+        let stream = |k: u64| {
+            Xoshiro256PlusPlus::seed_from_u64(
+                cfg.seed ^ (k << 8 | arm.index() as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
+            )
+        };
+        let pools = pools(&cfg.participant, arm);
+        let band = butterworth(
+            2,
+            FilterBandType::Bandpass,
+            &EMG_BAND_HZ,
+            cfg.sample_rate_hz,
+        )?;
+        // Noise gain of the band-pass, from its impulse response, so each pool has unit RMS.
+        let mut probe = FilterBank::new(band.clone(), 1);
+        let mut impulse = vec![0.0f32; 16384];
+        impulse[0] = 1.0;
+        let mut h = vec![0.0; impulse.len()];
+        probe.process(&impulse, &mut h);
+        let energy: f64 = h.iter().map(|x| x * x).sum();
+        let capacity = cfg.participant.capacity(arm);
+        let mut model = ArmModel {
+            arm,
+            mixing: DMatrix::zeros(CHANNELS_PER_ARM, pools.len()),
+            pool_muscle: pools.iter().map(|p| p.0).collect(),
+            pool_gain: pools
+                .iter()
+                .map(|p| INTACT_MVC_AMPLITUDE_UV * capacity[p.0] / (POOLS_PER_MUSCLE as f64).sqrt())
+                .collect(),
+            bandpass: FilterBank::new(band, pools.len()),
+            band_norm: 1.0 / energy.sqrt(),
+            contacts: Vec::new(),
+            activation: [REST_TONE; MUSCLES.len()],
+            fluctuation: 0.0,
+            drift: vec![[0.0; 2]; CHANNELS_PER_ARM],
+            artefact: [0.0; 2],
+            last_total_target: 0.0,
+            white: Vec::new(),
+            band: Vec::new(),
+            sources: DMatrix::zeros(pools.len(), 0),
+            mixed: DMatrix::zeros(CHANNELS_PER_ARM, 0),
+            rng_pool: stream(1),
+            rng_fluct: stream(2),
+            rng_channel: stream(3),
+            rng_drift: stream(4),
+            donnings: 0,
+            seed: cfg.seed,
+        };
+        model.don(&cfg.donning, &pools, model.donning_seed());
+        Ok(model)
+    }
+
+    /// Recomputes the volume-conduction matrix and contact terms for a (new) donning.
+    fn don(&mut self, d: &Donning, pools: &[(usize, f64, f64, f64)], seed: u64) {
+        let rng = &mut Xoshiro256PlusPlus::seed_from_u64(seed);
+        let place = &d.placement[self.arm.index()];
+        let circumference = GRID_COLS as f64 * ELECTRODE_PITCH_MM;
+        for ch in 0..CHANNELS_PER_ARM {
+            let (ex, ey) = electrode_position(place, ch);
+            for (p, &(_, px, py, depth)) in pools.iter().enumerate() {
+                let dx = (ex - px).rem_euclid(circumference);
+                let dx = dx.min(circumference - dx);
+                let dy = ey - py;
+                self.mixing[(ch, p)] = attenuation(depth, (dx * dx + dy * dy).sqrt()) as f32;
+            }
+        }
+        let common_phase: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+        self.contacts = (0..CHANNELS_PER_ARM)
+            .map(|ch| {
+                let z = place.impedance_kohm[ch];
+                let fault = d.fault(self.arm, ch);
+                let electrode = ELECTRODE_NOISE_UV_PER_KOHM * z;
+                let mut noise =
+                    ((INPUT_NOISE_UV_RMS as f64).powi(2) + electrode * electrode).sqrt();
+                let mut mains = MAINS_FLOOR_UV + MAINS_UV_PER_KOHM * z;
+                match fault {
+                    Some(BadKind::Noisy) => {
+                        noise = (noise * noise + LIFTED_NOISE_UV.powi(2)).sqrt()
+                    }
+                    Some(BadKind::Mains) => mains = BAD_MAINS_UV,
+                    _ => {}
+                }
+                let phase = common_phase + rng.random_range(-0.2..0.2);
+                let n: f64 = StandardNormal.sample(rng);
+                Contact {
+                    gain: (1.0 + 0.05 * rng.random_range(-1.0..1.0f64)) as f32,
+                    noise_uv: noise as f32,
+                    mains_sin: (mains * phase.cos()) as f32,
+                    mains_cos: (mains * phase.sin()) as f32,
+                    drift_uv: DRIFT_UV_AT_MEDIAN * z / super::donning::MEDIAN_IMPEDANCE_KOHM,
+                    artefact_weight: (n * z / super::donning::MEDIAN_IMPEDANCE_KOHM) as f32,
+                    fault,
+                }
+            })
+            .collect();
+    }
+
+    /// Synthesises `n` frames of this arm into `self.mixed` (128 × n, column = frame).
+    fn donning_seed(&self) -> u64 {
+        self.seed
+            ^ (0xc0de_0000 + self.donnings * 2 + self.arm.index() as u64)
+                .wrapping_mul(0xff51_afd7_ed55_8ccd)
+    }
+
+    fn synthesise(
+        &mut self,
+        n: usize,
+        cmd: ArmCommand,
+        participant: &Participant,
+        t0: u64,
+        fs: f64,
+        mains_hz: f64,
+    ) {
+        let np = self.pool_muscle.len();
+        let dt = 1.0 / fs;
+        let target = participant.activation(self.arm, cmd.gesture, cmd.effort_pct);
+        let total: f64 = target.iter().sum();
+        let kick = total - self.last_total_target;
+        self.last_total_target = total;
+        self.artefact[1] +=
+            ARTEFACT_UV_PER_ACTIVATION * kick * 2.0 * std::f64::consts::PI * ARTEFACT_HZ;
+
+        self.white.clear();
+        let rng = &mut self.rng_pool;
+        self.white
+            .extend((0..n * np).map(|_| -> f32 { StandardNormal.sample(rng) }));
+        self.band.resize(n * np, 0.0);
+        self.bandpass.process(&self.white, &mut self.band);
+
+        if self.sources.ncols() != n {
+            self.sources = DMatrix::zeros(np, n);
+            self.mixed = DMatrix::zeros(CHANNELS_PER_ARM, n);
+        }
+        let a_up = dt / TAU_ACTIVATION_S;
+        let a_down = dt / TAU_DEACTIVATION_S;
+        let ou_keep = (-dt / EFFORT_FLUCTUATION_TAU_S).exp();
+        let ou_kick = EFFORT_FLUCTUATION * (1.0 - ou_keep * ou_keep).sqrt();
+        let mut scale = vec![0.0f64; MUSCLES.len()];
+        let src = self.sources.as_mut_slice();
+        for t in 0..n {
+            let z: f64 = StandardNormal.sample(&mut self.rng_fluct);
+            self.fluctuation = self.fluctuation * ou_keep + ou_kick * z;
+            for m in 0..MUSCLES.len() {
+                let goal = (REST_TONE + target[m] * (1.0 + self.fluctuation)).max(0.0);
+                let a = &mut self.activation[m];
+                *a += (goal - *a) * if goal > *a { a_up } else { a_down };
+                scale[m] = *a * self.band_norm;
+            }
+            for p in 0..np {
+                src[t * np + p] =
+                    (self.band[t * np + p] * scale[self.pool_muscle[p]] * self.pool_gain[p]) as f32;
+            }
+        }
+        self.mixed.gemm(1.0, &self.mixing, &self.sources, 0.0);
+
+        // Electrical terms per channel.
+        let w = 2.0 * std::f64::consts::PI * mains_hz / fs;
+        let drift_keep = (-dt * 16.0 / DRIFT_TAU_S).exp();
+        let drift_kick = (1.0 - drift_keep * drift_keep).sqrt();
+        let omega = 2.0 * std::f64::consts::PI * ARTEFACT_HZ;
+        let out = self.mixed.as_mut_slice();
+        for t in 0..n {
+            let ts = t0 + t as u64;
+            let (s, c) = ((w * ts as f64).sin() as f32, (w * ts as f64).cos() as f32);
+            // critically damped artefact oscillator, x'' = -2ωx' - ω²x
+            let [x, v] = self.artefact;
+            let acc = -2.0 * omega * v - omega * omega * x;
+            self.artefact = [x + v * dt, v + acc * dt];
+            let art = self.artefact[0] as f32;
+            let knot = ts.is_multiple_of(16);
+            for (ch, contact) in self.contacts.iter().enumerate() {
+                let d = &mut self.drift[ch];
+                if knot {
+                    let z: f64 = StandardNormal.sample(&mut self.rng_drift);
+                    d[0] = d[1];
+                    d[1] = d[1] * drift_keep + drift_kick * contact.drift_uv * z;
+                }
+                let frac = (ts % 16) as f64 / 16.0;
+                let drift = (d[0] + (d[1] - d[0]) * frac) as f32;
+                let noise: f32 = StandardNormal.sample(&mut self.rng_channel);
+                let v = &mut out[t * CHANNELS_PER_ARM + ch];
+                let x = *v * contact.gain
+                    + contact.noise_uv * noise
+                    + contact.mains_sin * s
+                    + contact.mains_cos * c
+                    + drift
+                    + contact.artefact_weight * art;
+                *v = match contact.fault {
+                    Some(BadKind::Dead) => 0.0,
+                    Some(BadKind::Saturated) => RAIL_UV,
+                    _ => quantise_uv(x),
+                };
+            }
+        }
+    }
+}
+
+/// The simulated bimanual sleeves.
+#[derive(Debug)]
+pub struct SimulatedSleeves {
+    info: StreamInfo,
+    cfg: SleevesConfig,
+    arms: [ArmModel; 2],
+    pools: [Vec<(usize, f64, f64, f64)>; 2],
+    control: SimControl,
+    t: u64,
+}
+
+impl SimulatedSleeves {
+    pub fn new(cfg: SleevesConfig) -> Result<Self, SignalError> {
+        if !(cfg.sample_rate_hz.is_finite() && cfg.sample_rate_hz >= 1000.0) {
+            return Err(SignalError::invalid(
+                "simulated sample rate",
+                cfg.sample_rate_hz,
+                "must be at least 1000 Hz to carry the 20–450 Hz EMG band",
+            ));
+        }
+        let left = ArmModel::new(&cfg, Arm::Left)?;
+        let right = ArmModel::new(&cfg, Arm::Right)?;
+        Ok(SimulatedSleeves {
+            info: StreamInfo {
+                sample_rate_hz: cfg.sample_rate_hz,
+                n_channels: 2 * CHANNELS_PER_ARM,
+                label: format!("sim (seed {})", cfg.seed),
+            },
+            pools: [
+                pools(&cfg.participant, Arm::Left),
+                pools(&cfg.participant, Arm::Right),
+            ],
+            arms: [left, right],
+            control: SimControl(Arc::new(Mutex::new(ControlState {
+                commands: [ArmCommand::REST; 2],
+                redon: None,
+            }))),
+            cfg,
+            t: 0,
+        })
+    }
+
+    /// A handle to steer the participant from another thread.
+    pub fn control(&self) -> SimControl {
+        self.control.clone()
+    }
+
+    /// Today's donning.
+    pub fn donning(&self) -> &Donning {
+        &self.cfg.donning
+    }
+
+    fn block(&mut self, n: usize, out: &mut Vec<f32>) {
+        let (commands, redon) = {
+            let mut st = self.control.lock();
+            (st.commands, st.redon.take())
+        };
+        if let Some(d) = redon {
+            for i in 0..2 {
+                let pools = std::mem::take(&mut self.pools[i]);
+                self.arms[i].donnings += 1;
+                let seed = self.arms[i].donning_seed();
+                self.arms[i].don(&d, &pools, seed);
+                self.pools[i] = pools;
+            }
+            self.cfg.donning = d;
+        }
+        for (i, arm) in self.arms.iter_mut().enumerate() {
+            arm.synthesise(
+                n,
+                commands[i],
+                &self.cfg.participant,
+                self.t,
+                self.cfg.sample_rate_hz,
+                self.cfg.mains_hz,
+            );
+        }
+        let (l, r) = (self.arms[0].mixed.as_slice(), self.arms[1].mixed.as_slice());
+        out.reserve(n * 2 * CHANNELS_PER_ARM);
+        for t in 0..n {
+            out.extend_from_slice(&l[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM]);
+            out.extend_from_slice(&r[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM]);
+        }
+        self.t += n as u64;
+    }
+}
+
+impl SignalSource for SimulatedSleeves {
+    fn info(&self) -> &StreamInfo {
+        &self.info
+    }
+
+    fn read_frames(&mut self, out: &mut Vec<f32>, max_frames: usize) -> Result<usize, SignalError> {
+        let mut done = 0;
+        while done < max_frames {
+            let n = (max_frames - done).min(BLOCK_FRAMES);
+            self.block(n, out);
+            done += n;
+        }
+        Ok(done)
+    }
+}

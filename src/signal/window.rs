@@ -1,0 +1,168 @@
+//! Cutting the filtered stream into overlapping windows and reducing each to per-channel RMS.
+//!
+//! Window `k` covers samples `[k·stride, k·stride + length)` with `length = round(0.080·fs)` and
+//! `stride = round(0.040·fs)` (320 and 160 at 4 kHz). The windower keeps the last `length` squared
+//! samples of every channel in a ring, so it works for any rate and any length/stride pair and
+//! gives the same windows however the stream is chunked.
+
+use super::SignalError;
+
+/// Window length of the paper's pipeline, seconds.
+pub const WINDOW_S: f64 = 0.080;
+/// Stride between window starts, seconds.
+pub const STRIDE_S: f64 = 0.040;
+
+/// Window geometry in samples for one sample rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WindowSpec {
+    pub length: usize,
+    pub stride: usize,
+}
+
+impl WindowSpec {
+    /// `round(0.080·fs)` / `round(0.040·fs)`; a rate too low for a one-sample stride is an error.
+    pub fn for_rate(sample_rate_hz: f64) -> Result<Self, SignalError> {
+        if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+            return Err(SignalError::invalid(
+                "sample rate",
+                sample_rate_hz,
+                "must be a positive number of hertz",
+            ));
+        }
+        let length = (WINDOW_S * sample_rate_hz).round() as usize;
+        let stride = (STRIDE_S * sample_rate_hz).round() as usize;
+        if stride == 0 || length == 0 {
+            return Err(SignalError::invalid(
+                "sample rate",
+                sample_rate_hz,
+                "too low for a 40 ms stride of at least one sample",
+            ));
+        }
+        Ok(WindowSpec { length, stride })
+    }
+}
+
+/// One window's per-channel RMS, microvolts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RmsWindow {
+    /// Window number `k` since the start of the stream.
+    pub index: u64,
+    /// First sample of the window, `k·stride`.
+    pub start_sample: u64,
+    /// RMS of every channel over the window, µV.
+    pub rms_uv: Vec<f32>,
+}
+
+/// Streaming windower over filtered, sample-major frames.
+#[derive(Debug, Clone)]
+pub struct Windower {
+    spec: WindowSpec,
+    n_channels: usize,
+    /// `ring[slot * C + c]`: squared sample; slot = sample index mod length.
+    ring: Vec<f64>,
+    /// Samples seen so far.
+    n_seen: u64,
+    next_window: u64,
+    acc: Vec<f64>,
+}
+
+impl Windower {
+    pub fn new(spec: WindowSpec, n_channels: usize) -> Self {
+        Windower {
+            spec,
+            n_channels,
+            ring: vec![0.0; spec.length * n_channels],
+            n_seen: 0,
+            next_window: 0,
+            acc: vec![0.0; n_channels],
+        }
+    }
+
+    pub fn spec(&self) -> WindowSpec {
+        self.spec
+    }
+
+    /// Samples consumed so far.
+    pub fn samples_seen(&self) -> u64 {
+        self.n_seen
+    }
+
+    /// Consumes filtered frames; calls `emit` for every window that completes within them.
+    pub fn push(&mut self, filtered: &[f64], mut emit: impl FnMut(RmsWindow)) {
+        let c = self.n_channels;
+        if c == 0 {
+            return;
+        }
+        let len = self.spec.length as u64;
+        for frame in filtered.chunks_exact(c) {
+            let slot = (self.n_seen % len) as usize;
+            for (r, x) in self.ring[slot * c..(slot + 1) * c].iter_mut().zip(frame) {
+                *r = x * x;
+            }
+            self.n_seen += 1;
+            let end = self.next_window * self.spec.stride as u64 + len;
+            if self.n_seen == end {
+                emit(self.current_window());
+                self.next_window += 1;
+            }
+        }
+    }
+
+    fn current_window(&mut self) -> RmsWindow {
+        let c = self.n_channels;
+        self.acc.iter_mut().for_each(|a| *a = 0.0);
+        for frame in self.ring.chunks_exact(c) {
+            for (a, x) in self.acc.iter_mut().zip(frame) {
+                *a += x;
+            }
+        }
+        let inv = 1.0 / self.spec.length as f64;
+        RmsWindow {
+            index: self.next_window,
+            start_sample: self.next_window * self.spec.stride as u64,
+            rms_uv: self.acc.iter().map(|a| (a * inv).sqrt() as f32).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometry_follows_the_rate() {
+        assert_eq!(
+            WindowSpec::for_rate(4000.0).unwrap(),
+            WindowSpec {
+                length: 320,
+                stride: 160
+            }
+        );
+        assert_eq!(
+            WindowSpec::for_rate(2048.0).unwrap(),
+            WindowSpec {
+                length: 164,
+                stride: 82
+            }
+        );
+        assert!(WindowSpec::for_rate(0.0).is_err());
+        assert!(WindowSpec::for_rate(-5.0).is_err());
+        assert!(WindowSpec::for_rate(10.0).is_err());
+    }
+
+    #[test]
+    fn rms_of_a_constant_is_the_constant_and_windows_start_on_the_stride() {
+        let spec = WindowSpec {
+            length: 4,
+            stride: 2,
+        };
+        let mut w = Windower::new(spec, 2);
+        let frames: Vec<f64> = (0..10).flat_map(|_| [3.0, -2.0]).collect();
+        let mut out = vec![];
+        w.push(&frames, |win| out.push(win));
+        // windows end at samples 4, 6, 8, 10
+        assert_eq!(out.len(), 4);
+        assert_eq!(out[3].start_sample, 6);
+        assert_eq!(out[0].rms_uv, vec![3.0, 2.0]);
+    }
+}
