@@ -71,6 +71,40 @@ impl Clock for ManualClock {
     }
 }
 
+/// Wall-clock time sped up by a factor, for running simulated sessions faster than real time
+/// (`--speed`). With factor 1 it is the [`SystemClock`].
+#[derive(Debug, Clone)]
+pub struct ScaledClock {
+    origin: Instant,
+    factor: f64,
+}
+
+impl ScaledClock {
+    /// `factor` > 0; 100 runs a 12-minute session in about 7 s.
+    pub fn new(factor: f64) -> Self {
+        ScaledClock {
+            origin: Instant::now(),
+            factor: if factor.is_finite() && factor > 0.0 {
+                factor
+            } else {
+                1.0
+            },
+        }
+    }
+}
+
+impl Clock for ScaledClock {
+    fn now(&self) -> Duration {
+        self.origin.elapsed().mul_f64(self.factor)
+    }
+    fn sleep_until(&self, t: Duration) {
+        let now = self.now();
+        if t > now {
+            std::thread::sleep((t - now).div_f64(self.factor));
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -6,7 +6,13 @@
 
 pub mod cli;
 pub mod clock;
+pub mod config_file;
+pub mod control;
 pub mod gesture;
 pub mod paths;
+pub mod profile;
+pub mod protocol;
 pub mod signal;
+pub mod store;
+pub mod study;
 pub mod tui;

@@ -1,3 +1,34 @@
-fn main() {
-    println!("Hello, world!");
+//! The `myoteleop` binary: parse the command line, start logging, run, and turn any error into
+//! one line on stderr and a non-zero exit code.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use myoteleop::cli::{Cli, init_logging, run};
+use myoteleop::paths::DataPaths;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let paths = match DataPaths::resolve(cli.db.as_deref()) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("myoteleop: {e:#}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let _log_guard = match init_logging(&paths) {
+        Ok(g) => Some(g),
+        Err(reason) => {
+            eprintln!("myoteleop: warning: {reason}; continuing without a log file");
+            None
+        }
+    };
+    match run(cli, &paths) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!(error = %format!("{e:#}"), "command failed");
+            eprintln!("myoteleop: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
 }

@@ -1,1 +1,164 @@
-//! CLI (being written).
+//! The command line: a thin layer that parses arguments (clap), opens what they name through the
+//! library, and prints results. `myoteleop` alone opens the TUI.
+
+mod collect;
+mod logging;
+mod process;
+mod simulate;
+mod user;
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+use crate::paths::DataPaths;
+use crate::signal::open::{FileFormat, FileSpec, open_file};
+use crate::signal::sim::{Donning, SimulatedSleeves, SleevesConfig};
+
+pub use logging::init_logging;
+
+/// Command-line interface of myoteleop.
+#[derive(Debug, Parser)]
+#[command(
+    name = "myoteleop",
+    version,
+    about = "HD-EMG sleeve calibration and supervised gesture control of an assistive robot",
+    long_about = "HD-EMG sleeve calibration and supervised gesture control of an assistive mobile \
+manipulator, for clinicians. Without a subcommand it opens the terminal interface on the built-in \
+demo: simulated sleeves on a simulated participant."
+)]
+pub struct Cli {
+    /// Database path [default: the platform data dir, e.g. ~/.local/share/myoteleop/myoteleop.db].
+    /// Logs and recordings are kept beside it.
+    #[arg(long, global = true, env = "MYOTELEOP_DB", value_name = "PATH")]
+    pub db: Option<PathBuf>,
+
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// What to do.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Open the terminal interface (the default).
+    Tui(TuiArgs),
+    /// Filter a recording and write per-channel RMS of every 80 ms window (40 ms stride) as CSV.
+    Process(process::ProcessArgs),
+    /// Write a simulated two-arm recording (256 channels, 4 kHz) as an Intan .rhd file.
+    Simulate(simulate::SimulateArgs),
+    /// Users: create one from a profile template, or list them.
+    #[command(subcommand)]
+    User(user::UserCommand),
+    /// Run a calibration session (MVC, collection, targeted re-collection).
+    Collect(collect::CollectArgs),
+    /// Write a user's records as CSV and JSON.
+    Export(user::ExportArgs),
+}
+
+/// Mains frequency: 60 Hz (Americas) or 50 Hz (most other countries).
+pub(crate) fn parse_mains(s: &str) -> Result<f64, String> {
+    match s.trim() {
+        "60" => Ok(60.0),
+        "50" => Ok(50.0),
+        other => Err(format!("'{other}' is not a mains frequency; use 60 or 50")),
+    }
+}
+
+/// Options of the terminal interface.
+#[derive(Debug, Clone, Args)]
+pub struct TuiArgs {
+    /// Signal source: `sim` (simulated sleeves) or a recording (.rhd, or raw f32 with --channels and --rate),
+    /// replayed in real time.
+    #[arg(long, default_value = "sim", value_name = "sim|FILE")]
+    pub source: String,
+    /// Seed of the simulated participant and sleeves.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Simulate sleeves without the demo's faulty contacts (one dead, saturated, noisy and
+    /// mains-contaminated electrode per arm).
+    #[arg(long)]
+    pub no_faults: bool,
+    /// Mains frequency to notch.
+    #[arg(long, default_value = "60", value_parser = parse_mains, value_name = "60|50")]
+    pub mains: f64,
+    /// Format of a recording source (default: from its extension).
+    #[arg(long, value_enum)]
+    pub format: Option<FileFormat>,
+    /// Channels per frame of a raw f32 source.
+    #[arg(long)]
+    pub channels: Option<usize>,
+    /// Sample rate of a raw f32 source, Hz.
+    #[arg(long)]
+    pub rate: Option<f64>,
+}
+
+impl Default for TuiArgs {
+    fn default() -> Self {
+        TuiArgs {
+            source: "sim".into(),
+            seed: 7,
+            no_faults: false,
+            mains: 60.0,
+            format: None,
+            channels: None,
+            rate: None,
+        }
+    }
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
+    match cli.command {
+        None => run_tui(TuiArgs::default(), paths),
+        Some(Command::Tui(a)) => run_tui(a, paths),
+        Some(Command::Process(a)) => process::run(&a),
+        Some(Command::Simulate(a)) => simulate::run(&a),
+        Some(Command::User(c)) => user::run(&c, paths),
+        Some(Command::Collect(a)) => collect::run(&a, paths),
+        Some(Command::Export(a)) => user::export(&a, paths),
+    }
+}
+
+fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
+    tracing::info!(db = %paths.db.display(), source = %a.source, "opening the TUI");
+    let (source, sim): (Box<dyn crate::signal::SignalSource>, _) = if a.source == "sim" {
+        let mut cfg = SleevesConfig::demo(a.seed);
+        cfg.mains_hz = a.mains;
+        if !a.no_faults {
+            cfg.donning = Donning::random(a.seed).with_demo_faults(a.seed);
+        }
+        let sleeves = SimulatedSleeves::new(cfg)?;
+        let control = sleeves.control();
+        (Box::new(sleeves), Some(control))
+    } else {
+        let spec = FileSpec {
+            path: PathBuf::from(&a.source),
+            format: a.format,
+            channels: a.channels,
+            rate_hz: a.rate,
+        };
+        (open_file(&spec)?, None)
+    };
+    crate::tui::run(crate::tui::TuiOptions {
+        source,
+        sim,
+        sim_seed: a.seed,
+        sim_faults: !a.no_faults,
+        mains_hz: Some(a.mains),
+        user: "demo".into(),
+        day: chrono::Local::now().format("%Y-%m-%d").to_string(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_well_formed_and_mains_is_60_or_50() {
+        Cli::command().debug_assert();
+        assert_eq!(parse_mains("50"), Ok(50.0));
+        assert!(parse_mains("55").unwrap_err().contains("use 60 or 50"));
+    }
+}

@@ -4,7 +4,8 @@
 //! `scipy.signal.butter(..., output='sos')`), the notch from the closed form of
 //! `scipy.signal.iirnotch`. *Running* them is ours: [`FilterBank`] steps every channel of a
 //! sample-major frame through the same cascade of transposed direct-form II biquads in lockstep,
-//! so the inner loop runs across channels and vectorises (AVX2 + FMA when the CPU has them). No
+//! so the inner loop runs across channels and vectorises (AVX-512, or AVX2 + FMA, chosen at run
+//! time from what the CPU has). No
 //! crate offers a multichannel biquad cascade laid out that way, and per-channel scalar filtering
 //! (e.g. `sci_rs::sosfilt_item`) is several times slower. State is `f64` so that a 20 Hz pole
 //! 0.03 from the unit circle keeps scipy's float64 accuracy.
@@ -182,13 +183,24 @@ impl FilterBank {
         debug_assert_eq!(input.len() % self.n_channels.max(1), 0);
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            if std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.process_avx512(input, output) };
+                return;
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: as above.
                 unsafe { self.process_avx2(input, output) };
                 return;
             }
         }
         self.process_generic(input, output);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn process_avx512(&mut self, input: &[f32], output: &mut [f64]) {
+        self.process_generic(input, output)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -203,20 +215,48 @@ impl FilterBank {
         if c == 0 {
             return;
         }
-        for (fin, fout) in input.chunks_exact(c).zip(output.chunks_exact_mut(c)) {
-            for (((x, y), h), n) in fin
-                .iter()
-                .zip(fout.iter_mut())
-                .zip(self.held.iter_mut())
-                .zip(self.nonfinite.iter_mut())
-            {
-                let ok = x.is_finite();
-                let v = if ok { *x as f64 } else { *h };
-                *h = v;
-                *n += u64::from(!ok);
-                *y = v;
+        let n_frames = input.len() / c;
+        let n = n_frames * c;
+        for (y, x) in output[..n].iter_mut().zip(&input[..n]) {
+            *y = *x as f64;
+        }
+        // An integer OR-reduction vectorises (a float sum would not: it must keep its order).
+        let bad = input[..n]
+            .iter()
+            .fold(0u32, |acc, x| acc | u32::from(!x.is_finite()));
+        if bad != 0 {
+            // Rare path: hold each bad sample at its channel's last finite input.
+            for f in 0..n_frames {
+                for ch in 0..c {
+                    if !input[f * c + ch].is_finite() {
+                        self.nonfinite[ch] += 1;
+                        let prev = (0..f)
+                            .rev()
+                            .map(|g| input[g * c + ch])
+                            .find(|v| v.is_finite());
+                        output[f * c + ch] = prev.map_or(self.held[ch], f64::from);
+                    }
+                }
             }
-            run_sections(&self.sections, &mut self.z0, &mut self.z1, fout);
+        }
+        run_tiled(
+            &self.sections,
+            &mut self.z0,
+            &mut self.z1,
+            &mut output[..n_frames * c],
+            c,
+        );
+        // Remember each channel's last finite input for the next call.
+        if n_frames > 0 {
+            for ch in 0..c {
+                if let Some(v) = (0..n_frames)
+                    .rev()
+                    .map(|g| input[g * c + ch])
+                    .find(|v| v.is_finite())
+                {
+                    self.held[ch] = v as f64;
+                }
+            }
         }
     }
 
@@ -224,13 +264,24 @@ impl FilterBank {
     pub fn process_in_place(&mut self, data: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            if std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.in_place_avx512(data) };
+                return;
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: as above.
                 unsafe { self.in_place_avx2(data) };
                 return;
             }
         }
         self.in_place_generic(data);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn in_place_avx512(&mut self, data: &mut [f64]) {
+        self.in_place_generic(data)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -245,28 +296,80 @@ impl FilterBank {
         if c == 0 {
             return;
         }
-        for frame in data.chunks_exact_mut(c) {
-            run_sections(&self.sections, &mut self.z0, &mut self.z1, frame);
+        let n = data.len() - data.len() % c;
+        run_tiled(
+            &self.sections,
+            &mut self.z0,
+            &mut self.z1,
+            &mut data[..n],
+            c,
+        );
+    }
+}
+
+/// Sections run together on one tile of channels (their states fit in registers).
+const SECTIONS_PER_PASS: usize = 4;
+/// Channels per tile: a multiple of the widest vector (16 f64 = two AVX-512 registers).
+const TILE: usize = 16;
+
+/// Every frame of `data` through every section. Channels go in tiles of [`TILE`], frames inner,
+/// so that each tile's filter state stays in registers for the whole block — the state is
+/// loaded and stored once per call instead of once per sample, which is what makes the cascade
+/// compute-bound rather than store-bound. Each tile runs up to [`SECTIONS_PER_PASS`] sections
+/// per pass over the block. The arithmetic per sample is exactly scipy's DF-II transposed.
+#[inline(always)]
+fn run_tiled(sections: &[Biquad], z0: &mut [f64], z1: &mut [f64], data: &mut [f64], c: usize) {
+    let full = c / TILE * TILE;
+    for (g, group) in sections.chunks(SECTIONS_PER_PASS).enumerate() {
+        let first = g * SECTIONS_PER_PASS;
+        for t0 in (0..full).step_by(TILE) {
+            run_tile::<TILE>(group, first, z0, z1, data, c, t0);
+        }
+        for ch in full..c {
+            run_tile::<1>(group, first, z0, z1, data, c, ch);
         }
     }
 }
 
-/// One frame through every section, all channels in lockstep (DF-II transposed, as scipy).
 #[inline(always)]
-fn run_sections(sections: &[Biquad], z0: &mut [f64], z1: &mut [f64], frame: &mut [f64]) {
-    let c = frame.len();
-    for (s, sec) in sections.iter().enumerate() {
-        let z0 = &mut z0[s * c..(s + 1) * c];
-        let z1 = &mut z1[s * c..(s + 1) * c];
-        let [b0, b1, b2] = sec.b;
-        let [_, a1, a2] = sec.a;
-        for ((y, r0), r1) in frame.iter_mut().zip(z0.iter_mut()).zip(z1.iter_mut()) {
-            let x = *y;
-            let out = b0 * x + *r0;
-            *r0 = b1 * x - a1 * out + *r1;
-            *r1 = b2 * x - a2 * out;
-            *y = out;
+fn run_tile<const W: usize>(
+    group: &[Biquad],
+    first: usize,
+    z0: &mut [f64],
+    z1: &mut [f64],
+    data: &mut [f64],
+    c: usize,
+    t0: usize,
+) {
+    let mut s0 = [[0.0f64; W]; SECTIONS_PER_PASS];
+    let mut s1 = [[0.0f64; W]; SECTIONS_PER_PASS];
+    for (s, _) in group.iter().enumerate() {
+        let at = (first + s) * c + t0;
+        s0[s].copy_from_slice(&z0[at..at + W]);
+        s1[s].copy_from_slice(&z1[at..at + W]);
+    }
+    let n_frames = data.len() / c;
+    for f in 0..n_frames {
+        let base = f * c + t0;
+        let mut v = [0.0f64; W];
+        v.copy_from_slice(&data[base..base + W]);
+        for (s, sec) in group.iter().enumerate() {
+            let [b0, b1, b2] = sec.b;
+            let [_, a1, a2] = sec.a;
+            for l in 0..W {
+                let x = v[l];
+                let out = b0 * x + s0[s][l];
+                s0[s][l] = b1 * x - a1 * out + s1[s][l];
+                s1[s][l] = b2 * x - a2 * out;
+                v[l] = out;
+            }
         }
+        data[base..base + W].copy_from_slice(&v);
+    }
+    for (s, _) in group.iter().enumerate() {
+        let at = (first + s) * c + t0;
+        z0[at..at + W].copy_from_slice(&s0[s]);
+        z1[at..at + W].copy_from_slice(&s1[s]);
     }
 }
 

@@ -16,7 +16,7 @@ pub const CHANNELS_PER_ARM: usize = GRID_ROWS * GRID_COLS;
 pub const ELECTRODE_PITCH_MM: f64 = 15.0;
 
 /// Which forearm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Arm {
     Left,
@@ -70,6 +70,24 @@ pub fn neighbours(ch: usize) -> impl Iterator<Item = usize> {
     [up, down, left, right].into_iter().flatten()
 }
 
+/// Name of channel `ch` (0..128) of `arm` in recordings: `L000`…`L127`, `R000`…`R127`
+/// (row-major: row = ch / 16, column = ch % 16).
+pub fn channel_name(arm: Arm, ch: usize) -> String {
+    let side = match arm {
+        Arm::Left => 'L',
+        Arm::Right => 'R',
+    };
+    format!("{side}{ch:03}")
+}
+
+/// Names of the 256 channels of a two-sleeve stream, in stream order.
+pub fn two_sleeve_channel_names() -> Vec<String> {
+    Arm::BOTH
+        .iter()
+        .flat_map(|&a| (0..CHANNELS_PER_ARM).map(move |c| channel_name(a, c)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -84,5 +102,7 @@ mod tests {
         assert_eq!(n, vec![16, 15, 1]);
         assert_eq!(neighbours(channel_at(3, 7)).count(), 4);
         assert_eq!(Arm::Right.channels(), 128..256);
+        let names = two_sleeve_channel_names();
+        assert_eq!((names[0].as_str(), names[255].as_str()), ("L000", "R127"));
     }
 }

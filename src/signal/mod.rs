@@ -9,6 +9,7 @@ pub mod error;
 pub mod filter;
 pub mod intan;
 pub mod layout;
+pub mod open;
 pub mod pipeline;
 pub mod quality;
 pub mod raw;

@@ -8,6 +8,9 @@ use super::filter::{FilterBank, NOTCH_Q, highpass, notch};
 use super::quality::QualityAccumulator;
 use super::window::{RmsWindow, WindowSpec, Windower};
 
+/// Frames per processing block: 128 frames of 256 channels in f64 are 256 KiB, within L2.
+pub const BLOCK_FRAMES: usize = 128;
+
 /// What the pipeline needs to know about a stream.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PipelineConfig {
@@ -96,23 +99,27 @@ impl Pipeline {
     }
 
     /// Consumes whole frames (sample-major µV); `emit` receives every window completed by them.
-    pub fn push(&mut self, frames: &[f32], emit: impl FnMut(RmsWindow)) {
+    ///
+    /// Work goes in blocks of [`BLOCK_FRAMES`] so that every stage runs on data still in cache;
+    /// blocking changes nothing in the results (each stage is a per-sample recursion).
+    pub fn push(&mut self, frames: &[f32], mut emit: impl FnMut(RmsWindow)) {
         let c = self.config.n_channels;
         let n = frames.len() - frames.len() % c;
-        let frames = &frames[..n];
-        self.scratch.resize(n, 0.0);
-        let y = &mut self.scratch[..];
-        self.highpass.process(frames, y);
-        if let Some(q) = self.quality.as_mut() {
-            q.add_raw_and_highpassed(frames, y);
-        }
-        if let Some(nb) = self.notch.as_mut() {
-            nb.process_in_place(y);
+        self.scratch.resize(BLOCK_FRAMES * c, 0.0);
+        for block in frames[..n].chunks(BLOCK_FRAMES * c) {
+            let y = &mut self.scratch[..block.len()];
+            self.highpass.process(block, y);
             if let Some(q) = self.quality.as_mut() {
-                q.add_cleaned(y);
+                q.add_raw_and_highpassed(block, y);
             }
+            if let Some(nb) = self.notch.as_mut() {
+                nb.process_in_place(y);
+                if let Some(q) = self.quality.as_mut() {
+                    q.add_cleaned(y);
+                }
+            }
+            self.windower.push(y, &mut emit);
         }
-        self.windower.push(y, emit);
     }
 
     /// Batch form: every window of `frames`.

@@ -90,6 +90,24 @@ impl SignalSource for RawF32Source {
     }
 }
 
+/// A source with no frames, to stand in where a source has been handed to a thread.
+#[derive(Debug)]
+pub struct NoSource;
+
+impl SignalSource for NoSource {
+    fn info(&self) -> &StreamInfo {
+        static INFO: std::sync::OnceLock<StreamInfo> = std::sync::OnceLock::new();
+        INFO.get_or_init(|| StreamInfo {
+            sample_rate_hz: 1.0,
+            n_channels: 1,
+            label: "none".into(),
+        })
+    }
+    fn read_frames(&mut self, _out: &mut Vec<f32>, _max: usize) -> Result<usize, SignalError> {
+        Ok(0)
+    }
+}
+
 /// Writes frames as a raw f32 file (the inverse of [`RawF32Source`]).
 pub fn write_raw_f32(path: &Path, frames: &[f32]) -> Result<(), SignalError> {
     let bytes: Vec<u8> = frames.iter().flat_map(|v| v.to_le_bytes()).collect();

@@ -54,27 +54,47 @@ pub struct RmsWindow {
 }
 
 /// Streaming windower over filtered, sample-major frames.
+///
+/// Squares are summed per block of `g = gcd(length, stride)` samples (160 at 4 kHz); a window is
+/// the sum of its `length / g` most recent blocks. One multiply-add per sample and a few adds per
+/// window, for any rate; the same windows however the stream is chunked.
 #[derive(Debug, Clone)]
 pub struct Windower {
     spec: WindowSpec,
     n_channels: usize,
-    /// `ring[slot * C + c]`: squared sample; slot = sample index mod length.
-    ring: Vec<f64>,
-    /// Samples seen so far.
-    n_seen: u64,
-    next_window: u64,
+    block_len: usize,
+    blocks_per_window: usize,
+    blocks_per_stride: usize,
+    /// Sum of squares of the block being filled.
     acc: Vec<f64>,
+    in_block: usize,
+    /// `ring[slot * C + c]`: the last `blocks_per_window` block sums.
+    ring: Vec<f64>,
+    blocks_done: u64,
+    n_seen: u64,
+    sum: Vec<f64>,
+}
+
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
 
 impl Windower {
     pub fn new(spec: WindowSpec, n_channels: usize) -> Self {
+        let g = gcd(spec.length, spec.stride).max(1);
+        let kw = spec.length / g;
         Windower {
             spec,
             n_channels,
-            ring: vec![0.0; spec.length * n_channels],
-            n_seen: 0,
-            next_window: 0,
+            block_len: g,
+            blocks_per_window: kw,
+            blocks_per_stride: spec.stride / g,
             acc: vec![0.0; n_channels],
+            in_block: 0,
+            ring: vec![0.0; kw * n_channels],
+            blocks_done: 0,
+            n_seen: 0,
+            sum: vec![0.0; n_channels],
         }
     }
 
@@ -93,34 +113,48 @@ impl Windower {
         if c == 0 {
             return;
         }
-        let len = self.spec.length as u64;
-        for frame in filtered.chunks_exact(c) {
-            let slot = (self.n_seen % len) as usize;
-            for (r, x) in self.ring[slot * c..(slot + 1) * c].iter_mut().zip(frame) {
-                *r = x * x;
+        let mut rest = &filtered[..filtered.len() - filtered.len() % c];
+        while !rest.is_empty() {
+            // Accumulate up to the end of the current block in one pass.
+            let take = ((self.block_len - self.in_block) * c).min(rest.len());
+            let (now, later) = rest.split_at(take);
+            for frame in now.chunks_exact(c) {
+                for (a, x) in self.acc.iter_mut().zip(frame) {
+                    *a += x * x;
+                }
             }
-            self.n_seen += 1;
-            let end = self.next_window * self.spec.stride as u64 + len;
-            if self.n_seen == end {
-                emit(self.current_window());
-                self.next_window += 1;
+            self.in_block += take / c;
+            self.n_seen += (take / c) as u64;
+            rest = later;
+            if self.in_block == self.block_len {
+                self.close_block(&mut emit);
             }
         }
     }
 
-    fn current_window(&mut self) -> RmsWindow {
+    fn close_block(&mut self, emit: &mut impl FnMut(RmsWindow)) {
         let c = self.n_channels;
+        let slot = (self.blocks_done % self.blocks_per_window as u64) as usize;
+        self.ring[slot * c..(slot + 1) * c].copy_from_slice(&self.acc);
         self.acc.iter_mut().for_each(|a| *a = 0.0);
-        for frame in self.ring.chunks_exact(c) {
-            for (a, x) in self.acc.iter_mut().zip(frame) {
-                *a += x;
+        self.in_block = 0;
+        self.blocks_done += 1;
+        let kw = self.blocks_per_window as u64;
+        let ks = self.blocks_per_stride as u64;
+        if self.blocks_done >= kw && (self.blocks_done - kw).is_multiple_of(ks) {
+            let k = (self.blocks_done - kw) / ks;
+            self.sum.iter_mut().for_each(|s| *s = 0.0);
+            for block in self.ring.chunks_exact(c) {
+                for (s, b) in self.sum.iter_mut().zip(block) {
+                    *s += b;
+                }
             }
-        }
-        let inv = 1.0 / self.spec.length as f64;
-        RmsWindow {
-            index: self.next_window,
-            start_sample: self.next_window * self.spec.stride as u64,
-            rms_uv: self.acc.iter().map(|a| (a * inv).sqrt() as f32).collect(),
+            let inv = 1.0 / self.spec.length as f64;
+            emit(RmsWindow {
+                index: k,
+                start_sample: k * self.spec.stride as u64,
+                rms_uv: self.sum.iter().map(|s| (s * inv).sqrt() as f32).collect(),
+            });
         }
     }
 }

@@ -22,7 +22,7 @@ pub use write::{RhdWriter, write_rhd};
 /// First four bytes (little-endian u32) of every .rhd file.
 pub const MAGIC: u32 = 0xC691_2702;
 /// Amplifier scale: µV per code step.
-pub const AMPLIFIER_UV_PER_BIT: f64 = 0.195;
+pub const AMPLIFIER_UV_PER_BIT: f64 = crate::signal::amplifier::UV_PER_BIT;
 /// Amplifier code of 0 µV.
 pub const AMPLIFIER_ZERO_CODE: u16 = 32768;
 

@@ -79,6 +79,17 @@ impl RhdWriter {
             + (self.pending.len() / self.n_channels) as u64
     }
 
+    /// Writes the whole blocks so far to disk (flush + fsync), so everything up to the last
+    /// complete block survives a crash; the partial block stays pending.
+    pub fn sync(&mut self) -> Result<(), SignalError> {
+        let path = &self.path;
+        self.out.flush().map_err(|e| SignalError::io(path, e))?;
+        self.out
+            .get_ref()
+            .sync_data()
+            .map_err(|e| SignalError::io(path, e))
+    }
+
     /// Pads the partial last block with copies of the last frame, writes it, flushes and
     /// fsyncs, so the file is complete on disk when this returns.
     pub fn finish(mut self) -> Result<(), SignalError> {

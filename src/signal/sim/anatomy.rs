@@ -96,16 +96,16 @@ pub const SUBCUTANEOUS_MM: f64 = 4.0;
 pub const REFERENCE_DEPTH_MM: f64 = 6.0;
 
 /// Volume-conduction attenuation from a source at `depth_mm` under the skin to an electrode
-/// `lateral_mm` away along the skin: `(h_ref / h) · h² / (h² + d²)` with `h` the total depth below
+/// `lateral_mm` away along the skin: `(h_ref / h) · (h² / (h² + d²))^¾` with `h` the total depth below
 /// the electrode (muscle depth plus subcutaneous layer) and `h_ref` that of a muscle at
-/// [`REFERENCE_DEPTH_MM`]. This Lorentzian falloff sits between a monopole's
-/// `1/r` and a dipole's `1/r³` for monopolar surface recordings: a deep source spreads wide and
+/// [`REFERENCE_DEPTH_MM`], raised to the power 3/4. This falloff, `∝ r^-1.5` far away, sits between a
+/// monopole's `1/r` and a dipole's `1/r³` for monopolar surface recordings: a deep source spreads wide and
 /// weak, a superficial one is sharp and strong (Farina & Merletti's planar volume-conductor
 /// results give comparable spatial spreads of 20–40 mm for forearm motor units).
 pub fn attenuation(depth_mm: f64, lateral_mm: f64) -> f64 {
     let h = depth_mm + SUBCUTANEOUS_MM;
     let h2 = h * h;
-    (REFERENCE_DEPTH_MM + SUBCUTANEOUS_MM) / h * h2 / (h2 + lateral_mm * lateral_mm)
+    (REFERENCE_DEPTH_MM + SUBCUTANEOUS_MM) / h * (h2 / (h2 + lateral_mm * lateral_mm)).powf(0.75)
 }
 
 #[cfg(test)]

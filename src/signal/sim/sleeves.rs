@@ -2,7 +2,7 @@
 //! at 4 kHz from the anatomy, the participant and today's donning.
 //!
 //! Per arm, every muscle is a set of motor-unit pools scattered over its belly. Each pool emits
-//! independent band-limited (20–450 Hz) Gaussian noise — the interference pattern of many motor
+//! independent band-limited (20–450 Hz, median near 120 Hz) Gaussian noise — the interference pattern of many motor
 //! units — scaled by the muscle's activation, which follows the commanded gesture and effort
 //! through first-order activation dynamics (τ 40 ms rising, 80 ms falling) with a slow effort
 //! fluctuation (Ornstein–Uhlenbeck, 5 %, τ 0.5 s). A volume-conduction matrix maps pools to the
@@ -32,9 +32,13 @@ pub const SLEEVE_RATE_HZ: f64 = 4000.0;
 /// Motor-unit pools per muscle.
 pub const POOLS_PER_MUSCLE: usize = 6;
 /// Frames synthesised per internal block.
-const BLOCK_FRAMES: usize = 400;
-/// EMG band of the pool sources, Hz (surface EMG carries its power between about 20 and 450 Hz).
+const BLOCK_FRAMES: usize = 800;
+/// EMG band of the pool sources, Hz (surface EMG carries its power between about 20 and 450 Hz):
+/// an order-4 Butterworth band-pass.
 pub const EMG_BAND_HZ: [f64; 2] = [20.0, 450.0];
+/// Corner of the first-order low-pass with which the tissue between muscle and skin shapes the
+/// spectrum, Hz; with the band-pass it puts the median frequency near 120 Hz, as in forearm sEMG.
+pub const TISSUE_LOWPASS_HZ: f64 = 150.0;
 /// Activation and deactivation time constants, s (Zajac 1989 order of magnitude).
 pub const TAU_ACTIVATION_S: f64 = 0.040;
 pub const TAU_DEACTIVATION_S: f64 = 0.080;
@@ -214,12 +218,18 @@ impl ArmModel {
             )
         };
         let pools = pools(&cfg.participant, arm);
-        let band = butterworth(
-            2,
+        let mut band = butterworth(
+            4,
             FilterBandType::Bandpass,
             &EMG_BAND_HZ,
             cfg.sample_rate_hz,
         )?;
+        band.extend(butterworth(
+            1,
+            FilterBandType::Lowpass,
+            &[TISSUE_LOWPASS_HZ],
+            cfg.sample_rate_hz,
+        )?);
         // Noise gain of the band-pass, from its impulse response, so each pool has unit RMS.
         let mut probe = FilterBank::new(band.clone(), 1);
         let mut impulse = vec![0.0f32; 16384];
@@ -471,16 +481,15 @@ impl SimulatedSleeves {
             }
             self.cfg.donning = d;
         }
-        for (i, arm) in self.arms.iter_mut().enumerate() {
-            arm.synthesise(
-                n,
-                commands[i],
-                &self.cfg.participant,
-                self.t,
-                self.cfg.sample_rate_hz,
-                self.cfg.mains_hz,
-            );
-        }
+        // The arms are independent: synthesise them on two threads (each arm owns its random
+        // streams, so the samples do not depend on the scheduling).
+        let (t, fs, mains) = (self.t, self.cfg.sample_rate_hz, self.cfg.mains_hz);
+        let participant = &self.cfg.participant;
+        let [left, right] = &mut self.arms;
+        std::thread::scope(|scope| {
+            scope.spawn(|| right.synthesise(n, commands[1], participant, t, fs, mains));
+            left.synthesise(n, commands[0], participant, t, fs, mains);
+        });
         let (l, r) = (self.arms[0].mixed.as_slice(), self.arms[1].mixed.as_slice());
         out.reserve(n * 2 * CHANNELS_PER_ARM);
         for t in 0..n {

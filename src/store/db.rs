@@ -1,0 +1,332 @@
+//! Opening the database: directories and permissions, the single-process lock, the schema
+//! check, and the handle the rest of the store works through.
+
+use std::fmt;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use super::error::StoreError;
+use super::schema::{self, tree};
+
+/// The database handle. Cheap to clone (all clones share one sled instance); every write is
+/// on disk when the call returns.
+#[derive(Clone)]
+pub struct Store {
+    pub(super) inner: Arc<Inner>,
+}
+
+pub(super) struct Inner {
+    pub path: PathBuf,
+    pub db: sled::Db,
+    pub meta: sled::Tree,
+    pub users: sled::Tree,
+    pub days: sled::Tree,
+    pub sessions: sled::Tree,
+    pub sessions_by_user_day: sled::Tree,
+    pub trials: sled::Tree,
+    pub windows: sled::Tree,
+    pub recalibrations: sled::Tree,
+    /// Serialises writes that read before they write (next ids, duplicate checks). Other
+    /// processes are kept out by sled's file lock, so an in-process lock is enough.
+    write_lock: Mutex<()>,
+}
+
+impl fmt::Debug for Store {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Store")
+            .field("path", &self.inner.path)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Drop for Inner {
+    fn drop(&mut self) {
+        // Last handle: persist anything still buffered and tighten files sled created since.
+        let _ = self.db.flush();
+        let _ = secure(&self.path);
+    }
+}
+
+/// How long [`Store::open`] retries a held lock before reporting [`StoreError::InUse`].
+pub const LOCK_RETRY_BUDGET: Duration = Duration::from_millis(500);
+
+/// sled 0.34 reports a held lock as `Io(Other, "could not acquire lock on …")` (config.rs,
+/// `try_lock`); fs2's `try_lock_exclusive` fails at once, so this never waits.
+fn is_lock_error(e: &sled::Error) -> bool {
+    match e {
+        sled::Error::Io(io) => {
+            io.kind() == io::ErrorKind::WouldBlock
+                || io.to_string().starts_with("could not acquire lock")
+        }
+        _ => false,
+    }
+}
+
+impl Store {
+    /// Opens (creating if needed) the database at `db_path`, a sled directory.
+    ///
+    /// Missing parent folders are created; on unix the database folder is 0700 and its files
+    /// 0600 (clinical data). Fails with [`StoreError::InUse`] within [`LOCK_RETRY_BUDGET`] if
+    /// another process — or another open `Store` in this one — has it, and with
+    /// [`StoreError::NewerSchema`] if a newer myoteleop wrote it. An empty database is
+    /// initialised to the current schema.
+    pub fn open(db_path: &Path) -> Result<Store, StoreError> {
+        let path = db_path.to_path_buf();
+        create_private_dir(&path)?;
+        let config = sled::Config::new()
+            .path(&path)
+            .cache_capacity(256 * 1024 * 1024);
+        let started = Instant::now();
+        let mut pause = Duration::from_millis(5);
+        let db = loop {
+            match config.open() {
+                Ok(db) => break db,
+                // sled releases its lock from background threads shortly after the last
+                // handle drops (sled#1234), so a reopen in this process can collide with our
+                // own closing handle for a few ms. A live holder keeps the lock far longer
+                // than this budget, so real contention still fails within half a second.
+                Err(e) if is_lock_error(&e) => {
+                    let waited = started.elapsed();
+                    if waited >= LOCK_RETRY_BUDGET {
+                        return Err(StoreError::InUse { path });
+                    }
+                    std::thread::sleep(pause.min(LOCK_RETRY_BUDGET - waited));
+                    pause = (pause * 2).min(Duration::from_millis(100));
+                }
+                Err(source) => return Err(StoreError::Open { path, source }),
+            }
+        };
+        schema::upgrade(&db, &path)?;
+        let open = |name: &str| {
+            db.open_tree(name).map_err(|source| StoreError::Db {
+                path: path.clone(),
+                source,
+            })
+        };
+        let inner = Inner {
+            meta: open(tree::META)?,
+            users: open(tree::USERS)?,
+            days: open(tree::DAYS)?,
+            sessions: open(tree::SESSIONS)?,
+            sessions_by_user_day: open(tree::SESSIONS_BY_USER_DAY)?,
+            trials: open(tree::TRIALS)?,
+            windows: open(tree::WINDOWS)?,
+            recalibrations: open(tree::RECALIBRATIONS)?,
+            write_lock: Mutex::new(()),
+            db,
+            path,
+        };
+        secure(&inner.path).map_err(|source| StoreError::Io {
+            path: inner.path.clone(),
+            source,
+        })?;
+        Ok(Store {
+            inner: Arc::new(inner),
+        })
+    }
+
+    /// The database folder.
+    pub fn path(&self) -> &Path {
+        &self.inner.path
+    }
+
+    /// Forces everything to disk (each write already does) and re-applies file permissions
+    /// to files sled has created since opening.
+    pub fn flush(&self) -> Result<(), StoreError> {
+        self.sync()?;
+        secure(&self.inner.path).map_err(|source| StoreError::Io {
+            path: self.inner.path.clone(),
+            source,
+        })
+    }
+
+    /// fsyncs the log: what makes a write durable.
+    pub(super) fn sync(&self) -> Result<(), StoreError> {
+        self.inner
+            .db
+            .flush()
+            .map(|_| ())
+            .map_err(|e| self.db_err(e))
+    }
+
+    pub(super) fn db_err(&self, source: sled::Error) -> StoreError {
+        StoreError::Db {
+            path: self.inner.path.clone(),
+            source,
+        }
+    }
+
+    pub(super) fn lock(&self) -> MutexGuard<'_, ()> {
+        // A panic while holding the lock leaves no half-written state (sled writes are
+        // atomic), so a poisoned lock is safe to take over.
+        self.inner
+            .write_lock
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Reads a counter in `meta` (absent = 1).
+    pub(super) fn next_id(&self, key: &[u8]) -> Result<u64, StoreError> {
+        match self.inner.meta.get(key).map_err(|e| self.db_err(e))? {
+            None => Ok(1),
+            Some(v) => schema::be_u64(&v).ok_or_else(|| StoreError::Corrupt {
+                what: "id counter",
+                key: format!("meta/{}", String::from_utf8_lossy(key)),
+            }),
+        }
+    }
+}
+
+/// Creates `dir` and missing parents (0700 on unix) and makes `dir` itself 0700.
+fn create_private_dir(dir: &Path) -> Result<(), StoreError> {
+    let io_err = |source| StoreError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    let mut b = std::fs::DirBuilder::new();
+    b.recursive(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::{DirBuilderExt, PermissionsExt};
+        b.mode(0o700);
+        b.create(dir).map_err(io_err)?;
+        std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700)).map_err(io_err)?;
+    }
+    #[cfg(not(unix))]
+    b.create(dir).map_err(io_err)?;
+    Ok(())
+}
+
+/// Folder 0700 and everything in it 0600 (sub-folders 0700). No-op off unix.
+pub(super) fn secure(dir: &Path) -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let set = |p: &Path, mode: u32| -> io::Result<()> {
+            let m = std::fs::symlink_metadata(p)?;
+            if m.file_type().is_symlink() || m.permissions().mode() & 0o777 == mode {
+                return Ok(());
+            }
+            std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode))
+        };
+        set(dir, 0o700)?;
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for entry in std::fs::read_dir(&d)? {
+                let entry = entry?;
+                let ft = entry.file_type()?;
+                if ft.is_dir() {
+                    set(&entry.path(), 0o700)?;
+                    stack.push(entry.path());
+                } else if ft.is_file() {
+                    set(&entry.path(), 0o600)?;
+                }
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::schema::{SCHEMA_VERSION, meta_key, stored_version};
+
+    #[test]
+    fn a_new_database_gets_the_current_schema_and_every_tree() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a/b/db");
+        let s = Store::open(&path).unwrap();
+        assert_eq!(stored_version(&s.inner.db, &path).unwrap(), SCHEMA_VERSION);
+        for t in schema::TREES {
+            let mut k = meta_key::TREE_PREFIX.to_vec();
+            k.extend_from_slice(t.name.as_bytes());
+            assert!(s.inner.meta.get(k).unwrap().is_some(), "{}", t.name);
+            assert!(
+                s.inner
+                    .db
+                    .tree_names()
+                    .iter()
+                    .any(|n| n == t.name.as_bytes())
+            );
+        }
+        assert_eq!(s.next_id(meta_key::NEXT_SESSION_ID).unwrap(), 1);
+        assert_eq!(s.path(), path);
+    }
+
+    #[test]
+    fn a_second_open_in_this_process_is_in_use_not_a_hang() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db");
+        let _s = Store::open(&path).unwrap();
+        let t = std::time::Instant::now();
+        let e = Store::open(&path).unwrap_err();
+        assert!(matches!(e, StoreError::InUse { .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "database {} is in use by another myoteleop process",
+                path.display()
+            )
+        );
+        assert!(t.elapsed().as_secs() < 2);
+    }
+
+    #[test]
+    fn an_empty_v0_database_and_a_half_done_migration_are_brought_to_v1() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, partial) in [("empty", false), ("half", true)] {
+            let path = dir.path().join(name);
+            {
+                let db = sled::open(&path).unwrap();
+                if partial {
+                    // crashed after creating some trees, before recording the version
+                    let meta = db.open_tree(tree::META).unwrap();
+                    meta.insert(b"tree/users", &b"x"[..]).unwrap();
+                    meta.insert(meta_key::NEXT_SESSION_ID, &5u64.to_be_bytes())
+                        .unwrap();
+                    db.open_tree(tree::USERS).unwrap();
+                }
+                db.flush().unwrap();
+            }
+            let s = Store::open(&path).unwrap();
+            assert_eq!(stored_version(&s.inner.db, &path).unwrap(), SCHEMA_VERSION);
+            assert!(
+                s.inner
+                    .db
+                    .tree_names()
+                    .iter()
+                    .any(|n| n == b"questionnaires")
+            );
+            let next = s.next_id(meta_key::NEXT_SESSION_ID).unwrap();
+            assert_eq!(
+                next,
+                if partial { 5 } else { 1 },
+                "{name}: counters are kept"
+            );
+        }
+    }
+
+    #[test]
+    fn store_handles_cross_threads() {
+        fn send_sync<T: Send + Sync + Clone>() {}
+        send_sync::<Store>();
+    }
+
+    #[test]
+    fn unversioned_data_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db");
+        {
+            let db = sled::open(&path).unwrap();
+            db.open_tree("users").unwrap().insert("x", "y").unwrap();
+            db.flush().unwrap();
+        }
+        let e = Store::open(&path).unwrap_err();
+        assert!(e.to_string().contains("no schema version"), "{e}");
+    }
+}
