@@ -14,6 +14,7 @@ use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::protocol::{CueEvent, Protocol};
 use crate::signal::acquisition::AcquisitionConfig;
 use crate::signal::open::{FileFormat, FileSpec, open_file};
+use crate::signal::prefetch::Prefetched;
 use crate::signal::sim::{Donning, SimulatedSleeves, SleevesConfig};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{SessionStatus, Store};
@@ -86,7 +87,9 @@ pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {
             seed: a.seed,
             ..FollowerConfig::default()
         };
-        (Box::new(s), Some((control, follower)))
+        // synthesis on its own thread, one 40 ms chunk ahead of processing
+        let s: Box<dyn SignalSource> = Box::new(Prefetched::new(Box::new(s), 160)?);
+        (s, Some((control, follower)))
     } else {
         if a.speed.is_some() {
             bail!(

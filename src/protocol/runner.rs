@@ -1,10 +1,13 @@
 //! The session runner: the background thread that runs one calibration session end to end —
 //! stream → pipeline → cue engine → store — and records the raw stream as .rhd.
 //!
-//! Order of work per window guarantees "nothing lost": a completed trial is committed (the store
-//! fsyncs) and the recording flushed before the next input reaches the engine, so the next cue
-//! never starts before its predecessor is on disk. A killed process loses at most the trial in
-//! progress; `resume` continues the newest unfinished session of the same protocol and day,
+//! Order of work per window guarantees "nothing lost": a completed trial — its record and kept
+//! windows — is committed (the store fsyncs) before the next input reaches the engine, so the
+//! next cue never starts before its predecessor is on disk. The raw recording is flushed to the
+//! operating system at the same moment (a killed process loses none of it) and fsynced when the
+//! session ends; fsyncing 20 MB of raw data per trial would make the disk, not the session, set
+//! the pace, and the trained-on windows are already durable in the store. A killed process loses
+//! at most the trial in progress; `resume` continues the newest unfinished session of the same protocol and day,
 //! skipping the trials already stored, into a new recording file.
 //!
 //! The UI (TUI or headless printer) receives [`RunnerUpdate`]s through a non-blocking sink and
@@ -481,7 +484,7 @@ fn deliver(
             effort_uv,
         } = &ev
         {
-            writer.sync().map_err(|e| e.to_string())?;
+            writer.flush().map_err(|e| e.to_string())?;
             store
                 .commit_trial(p.session.id, trial, windows)
                 .map_err(|e| e.to_string())?;

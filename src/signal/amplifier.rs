@@ -11,8 +11,15 @@ pub const INPUT_NOISE_UV_RMS: f32 = 2.4;
 
 /// What the chip reports for an input of `uv`: clipped to the rails, rounded to the ADC step.
 pub fn quantise_uv(uv: f32) -> f32 {
-    let code = (uv as f64 / UV_PER_BIT).round().clamp(-32768.0, 32767.0);
-    (code * UV_PER_BIT) as f32
+    (round_half_away(uv as f64 / UV_PER_BIT).clamp(-32768, 32767) as f64 * UV_PER_BIT) as f32
+}
+
+/// `x.round()` for |x| < 2³¹ without a libm call: without SSE4.1 in the baseline target,
+/// `f64::round` is a function call, and this sits in the simulator's innermost loop. Values
+/// beyond the i32 range saturate (Rust's `as` casts saturate), which the callers clamp anyway.
+#[inline(always)]
+pub fn round_half_away(x: f64) -> i32 {
+    (x + 0.5f64.copysign(x)) as i32
 }
 
 #[cfg(test)]
@@ -25,5 +32,11 @@ mod tests {
         assert_eq!(quantise_uv(0.09), 0.0);
         assert_eq!(quantise_uv(1e6), (32767.0 * UV_PER_BIT) as f32);
         assert_eq!(quantise_uv(-1e6), -RAIL_UV);
+        for x in [
+            -2.5, -1.5, -0.5, -0.49, 0.0, 0.49, 0.5, 1.5, 2.5, 1234.5678, -1e12, 1e12,
+        ] {
+            let expected = x.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+            assert_eq!(round_half_away(x), expected, "{x}");
+        }
     }
 }

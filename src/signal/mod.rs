@@ -11,6 +11,7 @@ pub mod intan;
 pub mod layout;
 pub mod open;
 pub mod pipeline;
+pub mod prefetch;
 pub mod quality;
 pub mod raw;
 pub mod sim;

@@ -24,8 +24,11 @@ pub struct PipelineConfig {
 #[derive(Debug, Clone)]
 pub struct Pipeline {
     config: PipelineConfig,
+    /// High-pass sections, followed by the notch's when `notch` is `None` but a mains frequency
+    /// is set: without quality taps the whole cascade runs in one pass (faster, same result).
     highpass: FilterBank,
     notch: Option<FilterBank>,
+    has_mains: bool,
     windower: Windower,
     quality: Option<QualityAccumulator>,
     scratch: Vec<f64>,
@@ -42,18 +45,15 @@ impl Pipeline {
             ));
         }
         let spec = WindowSpec::for_rate(config.sample_rate_hz)?;
-        let hp = highpass(config.sample_rate_hz)?;
-        let notch = match config.mains_hz {
-            Some(f0) => Some(FilterBank::new(
-                vec![notch(f0, NOTCH_Q, config.sample_rate_hz)?],
-                config.n_channels,
-            )),
-            None => None,
-        };
+        let mut cascade = highpass(config.sample_rate_hz)?;
+        if let Some(f0) = config.mains_hz {
+            cascade.push(notch(f0, NOTCH_Q, config.sample_rate_hz)?);
+        }
         Ok(Pipeline {
             config,
-            highpass: FilterBank::new(hp, config.n_channels),
-            notch,
+            highpass: FilterBank::new(cascade, config.n_channels),
+            notch: None,
+            has_mains: config.mains_hz.is_some(),
             windower: Windower::new(spec, config.n_channels),
             quality: None,
             scratch: Vec::new(),
@@ -61,10 +61,18 @@ impl Pipeline {
     }
 
     /// Also gathers per-channel contact-quality statistics (for the live monitor and donning).
+    /// Call before the first [`Pipeline::push`]: the notch then runs as its own stage so that the
+    /// high-passed signal can be measured between the two.
     pub fn with_quality(mut self) -> Self {
+        if self.has_mains && self.notch.is_none() {
+            let sections = self.highpass.sections().to_vec();
+            let (hp, nt) = sections.split_at(sections.len() - 1);
+            self.highpass = FilterBank::new(hp.to_vec(), self.config.n_channels);
+            self.notch = Some(FilterBank::new(nt.to_vec(), self.config.n_channels));
+        }
         self.quality = Some(QualityAccumulator::new(
             self.config.n_channels,
-            self.config.mains_hz.is_some(),
+            self.has_mains,
         ));
         self
     }
@@ -94,7 +102,7 @@ impl Pipeline {
 
     /// Returns the gathered quality statistics and starts a new span.
     pub fn take_quality(&mut self) -> Option<QualityAccumulator> {
-        let fresh = QualityAccumulator::new(self.config.n_channels, self.notch.is_some());
+        let fresh = QualityAccumulator::new(self.config.n_channels, self.has_mains);
         self.quality.as_mut().map(|q| std::mem::replace(q, fresh))
     }
 

@@ -64,9 +64,13 @@ impl RhdWriter {
     pub fn write_frames(&mut self, frames_uv: &[f32]) -> Result<(), SignalError> {
         check_frames(self.n_channels, frames_uv)?;
         let block_values = SAMPLES_PER_BLOCK * self.n_channels;
-        for &uv in frames_uv {
-            self.pending.push(uv_to_code(uv));
-            if self.pending.len() >= block_values {
+        let mut rest = frames_uv;
+        while !rest.is_empty() {
+            let take = (block_values - self.pending.len()).min(rest.len());
+            let (now, later) = rest.split_at(take);
+            self.pending.extend(now.iter().map(|&uv| uv_to_code(uv)));
+            rest = later;
+            if self.pending.len() == block_values {
                 self.write_pending_block()?;
             }
         }
@@ -79,15 +83,11 @@ impl RhdWriter {
             + (self.pending.len() / self.n_channels) as u64
     }
 
-    /// Writes the whole blocks so far to disk (flush + fsync), so everything up to the last
-    /// complete block survives a crash; the partial block stays pending.
-    pub fn sync(&mut self) -> Result<(), SignalError> {
+    /// Hands the whole blocks so far to the operating system (no fsync): they survive the
+    /// process being killed, not a power cut; [`RhdWriter::finish`] fsyncs.
+    pub fn flush(&mut self) -> Result<(), SignalError> {
         let path = &self.path;
-        self.out.flush().map_err(|e| SignalError::io(path, e))?;
-        self.out
-            .get_ref()
-            .sync_data()
-            .map_err(|e| SignalError::io(path, e))
+        self.out.flush().map_err(|e| SignalError::io(path, e))
     }
 
     /// Pads the partial last block with copies of the last frame, writes it, flushes and
@@ -121,19 +121,25 @@ impl RhdWriter {
                 "samples exceed Intan's i32 sample counter",
             ));
         }
+        let c = self.n_channels;
         self.block.clear();
         for t in first..=last {
             self.block.extend_from_slice(&(t as i32).to_le_bytes());
         }
-        for ch in 0..self.n_channels {
-            for frame in self.pending[..block_values].chunks_exact(self.n_channels) {
-                self.block.extend_from_slice(&frame[ch].to_le_bytes());
+        // Transpose sample-major codes to Intan's channel-major block by index.
+        let head = self.block.len();
+        self.block.resize(head + 2 * block_values, 0);
+        let body = &mut self.block[head..];
+        for (t, frame) in self.pending[..block_values].chunks_exact(c).enumerate() {
+            for (ch, code) in frame.iter().enumerate() {
+                let at = 2 * (ch * SAMPLES_PER_BLOCK + t);
+                body[at..at + 2].copy_from_slice(&code.to_le_bytes());
             }
         }
         self.out
             .write_all(&self.block)
             .map_err(|e| SignalError::io(&self.path, e))?;
-        self.pending.drain(..block_values);
+        self.pending.clear();
         self.blocks_written += 1;
         Ok(())
     }
@@ -179,8 +185,9 @@ fn check_frames(n_channels: usize, frames_uv: &[f32]) -> Result<(), SignalError>
 
 /// µV → amplifier code: nearest 0.195 µV step above 32768, clamped to u16.
 pub(crate) fn uv_to_code(uv: f32) -> u16 {
-    let steps = (f64::from(uv) / AMPLIFIER_UV_PER_BIT).round() + f64::from(AMPLIFIER_ZERO_CODE);
-    steps.clamp(0.0, f64::from(u16::MAX)) as u16
+    let steps = crate::signal::amplifier::round_half_away(f64::from(uv) / AMPLIFIER_UV_PER_BIT)
+        .saturating_add(i32::from(AMPLIFIER_ZERO_CODE));
+    steps.clamp(0, i32::from(u16::MAX)) as u16
 }
 
 #[cfg(test)]

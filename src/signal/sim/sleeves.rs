@@ -147,6 +147,34 @@ struct Contact {
     fault: Option<BadKind>,
 }
 
+/// The same terms as arrays over channels, so the per-sample loop vectorises.
+#[derive(Debug, Clone, Default)]
+struct ContactArrays {
+    gain: Vec<f32>,
+    noise_uv: Vec<f32>,
+    mains_sin: Vec<f32>,
+    mains_cos: Vec<f32>,
+    artefact_weight: Vec<f32>,
+    faults: Vec<(usize, BadKind)>,
+}
+
+impl ContactArrays {
+    fn of(contacts: &[Contact]) -> Self {
+        ContactArrays {
+            gain: contacts.iter().map(|c| c.gain).collect(),
+            noise_uv: contacts.iter().map(|c| c.noise_uv).collect(),
+            mains_sin: contacts.iter().map(|c| c.mains_sin).collect(),
+            mains_cos: contacts.iter().map(|c| c.mains_cos).collect(),
+            artefact_weight: contacts.iter().map(|c| c.artefact_weight).collect(),
+            faults: contacts
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| c.fault.map(|f| (i, f)))
+                .collect(),
+        }
+    }
+}
+
 #[derive(Debug)]
 struct ArmModel {
     arm: Arm,
@@ -156,6 +184,9 @@ struct ArmModel {
     bandpass: FilterBank,
     band_norm: f64,
     contacts: Vec<Contact>,
+    arrays: ContactArrays,
+    noise: Vec<f32>,
+    drift_now: Vec<f32>,
     activation: [f64; MUSCLES.len()],
     fluctuation: f64,
     drift: Vec<[f64; 2]>,
@@ -249,6 +280,9 @@ impl ArmModel {
             bandpass: FilterBank::new(band, pools.len()),
             band_norm: 1.0 / energy.sqrt(),
             contacts: Vec::new(),
+            arrays: ContactArrays::default(),
+            noise: Vec::new(),
+            drift_now: vec![0.0; CHANNELS_PER_ARM],
             activation: [REST_TONE; MUSCLES.len()],
             fluctuation: 0.0,
             drift: vec![[0.0; 2]; CHANNELS_PER_ARM],
@@ -312,6 +346,7 @@ impl ArmModel {
                 }
             })
             .collect();
+        self.arrays = ContactArrays::of(&self.contacts);
     }
 
     /// Synthesises `n` frames of this arm into `self.mixed` (128 × n, column = frame).
@@ -377,6 +412,11 @@ impl ArmModel {
         let drift_keep = (-dt * 16.0 / DRIFT_TAU_S).exp();
         let drift_kick = (1.0 - drift_keep * drift_keep).sqrt();
         let omega = 2.0 * std::f64::consts::PI * ARTEFACT_HZ;
+        let rng = &mut self.rng_channel;
+        self.noise.clear();
+        self.noise
+            .extend((0..n * CHANNELS_PER_ARM).map(|_| -> f32 { StandardNormal.sample(rng) }));
+        let k = &self.arrays;
         let out = self.mixed.as_mut_slice();
         for t in 0..n {
             let ts = t0 + t as u64;
@@ -386,29 +426,34 @@ impl ArmModel {
             let acc = -2.0 * omega * v - omega * omega * x;
             self.artefact = [x + v * dt, v + acc * dt];
             let art = self.artefact[0] as f32;
-            let knot = ts.is_multiple_of(16);
-            for (ch, contact) in self.contacts.iter().enumerate() {
-                let d = &mut self.drift[ch];
-                if knot {
+            if ts.is_multiple_of(16) {
+                for (d, contact) in self.drift.iter_mut().zip(&self.contacts) {
                     let z: f64 = StandardNormal.sample(&mut self.rng_drift);
                     d[0] = d[1];
                     d[1] = d[1] * drift_keep + drift_kick * contact.drift_uv * z;
                 }
-                let frac = (ts % 16) as f64 / 16.0;
-                let drift = (d[0] + (d[1] - d[0]) * frac) as f32;
-                let noise: f32 = StandardNormal.sample(&mut self.rng_channel);
-                let v = &mut out[t * CHANNELS_PER_ARM + ch];
-                let x = *v * contact.gain
-                    + contact.noise_uv * noise
-                    + contact.mains_sin * s
-                    + contact.mains_cos * c
-                    + drift
-                    + contact.artefact_weight * art;
-                *v = match contact.fault {
-                    Some(BadKind::Dead) => 0.0,
-                    Some(BadKind::Saturated) => RAIL_UV,
-                    _ => quantise_uv(x),
-                };
+            }
+            let frac = (ts % 16) as f64 / 16.0;
+            for (now, d) in self.drift_now.iter_mut().zip(&self.drift) {
+                *now = (d[0] + (d[1] - d[0]) * frac) as f32;
+            }
+            let frame = &mut out[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM];
+            let noise = &self.noise[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM];
+            for ch in 0..CHANNELS_PER_ARM {
+                let x = frame[ch] * k.gain[ch]
+                    + k.noise_uv[ch] * noise[ch]
+                    + k.mains_sin[ch] * s
+                    + k.mains_cos[ch] * c
+                    + self.drift_now[ch]
+                    + k.artefact_weight[ch] * art;
+                frame[ch] = quantise_uv(x);
+            }
+            for &(ch, kind) in &k.faults {
+                match kind {
+                    BadKind::Dead => frame[ch] = 0.0,
+                    BadKind::Saturated => frame[ch] = RAIL_UV,
+                    BadKind::Noisy | BadKind::Mains => {}
+                }
             }
         }
     }
