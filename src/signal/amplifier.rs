@@ -33,7 +33,7 @@ mod tests {
         assert_eq!(quantise_uv(1e6), (32767.0 * UV_PER_BIT) as f32);
         assert_eq!(quantise_uv(-1e6), -RAIL_UV);
         for x in [
-            -2.5, -1.5, -0.5, -0.49, 0.0, 0.49, 0.5, 1.5, 2.5, 1234.5678, -1e12, 1e12,
+            -2.5f64, -1.5, -0.5, -0.49, 0.0, 0.49, 0.5, 1.5, 2.5, 1234.5678, -1e12, 1e12,
         ] {
             let expected = x.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
             assert_eq!(round_half_away(x), expected, "{x}");
