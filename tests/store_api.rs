@@ -428,3 +428,34 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn donning_checks_are_recorded_per_user_and_day_with_their_override_reason() {
+    use myoteleop::protocol::donning::ChecklistItem;
+    use myoteleop::signal::quality::ContactVerdict;
+    use myoteleop::store::DonningRecord;
+    let dir = tempfile::tempdir().unwrap();
+    let store = myoteleop::store::Store::open(&dir.path().join("db")).unwrap();
+    let t = myoteleop::profile::ProfileTemplate::builtin("demo").unwrap();
+    store.create_user(&myoteleop::store::User::from_template("p1", "P 1", &t, "2026-12-14T00:00:00Z".into()).unwrap()).unwrap();
+    let date = chrono::NaiveDate::from_ymd_opt(2026, 12, 14).unwrap();
+    let mut verdicts = vec![ContactVerdict::Ok; 256];
+    verdicts[7] = ContactVerdict::Dead;
+    let rec = DonningRecord {
+        user: "p1".into(),
+        date,
+        at_utc: "2026-12-14T09:00:00Z".into(),
+        checklist: ChecklistItem::ALL.to_vec(),
+        verdicts,
+        bad_per_arm: vec![1, 0],
+        passed: false,
+        override_reason: Some("seam over electrode 7, checked by hand".into()),
+    };
+    store.add_donning(&rec).unwrap();
+    let second = DonningRecord { passed: true, override_reason: None, ..rec.clone() };
+    store.add_donning(&second).unwrap();
+    let got = store.donnings("p1", Some(date)).unwrap();
+    assert_eq!(got, vec![rec, second]);
+    assert!(store.donnings("p1", Some(date.succ_opt().unwrap())).unwrap().is_empty());
+    assert!(store.donnings("nobody", None).is_err());
+}

@@ -28,6 +28,7 @@ pub(super) struct Inner {
     pub trials: sled::Tree,
     pub windows: sled::Tree,
     pub recalibrations: sled::Tree,
+    pub donnings: sled::Tree,
     /// Serialises writes that read before they write (next ids, duplicate checks). Other
     /// processes are kept out by sled's file lock, so an in-process lock is enough.
     write_lock: Mutex<()>,
@@ -114,6 +115,7 @@ impl Store {
             trials: open(tree::TRIALS)?,
             windows: open(tree::WINDOWS)?,
             recalibrations: open(tree::RECALIBRATIONS)?,
+            donnings: open(tree::DONNINGS)?,
             write_lock: Mutex::new(()),
             db,
             path,

@@ -31,7 +31,7 @@ pub use db::{LOCK_RETRY_BUDGET, Store};
 pub use error::StoreError;
 pub use export::{ExportSummary, export_user};
 pub use records::{
-    CollectionSession, Day, EffortBand, Heatmap, ModelId, Phase, RecalibrationEvent,
+    CollectionSession, Day, DonningRecord, EffortBand, Heatmap, ModelId, Phase, RecalibrationEvent,
     RecalibrationReason, SessionId, SessionKind, SessionStatus, Trial, User, validate_user_id,
 };
 pub use schema::SCHEMA_VERSION;

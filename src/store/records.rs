@@ -229,6 +229,22 @@ pub enum RecalibrationReason {
     Other,
 }
 
+/// The outcome of one donning check: what was confirmed, how every electrode was judged, and
+/// whether collection was allowed — by a passed check or by an override with its reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DonningRecord {
+    pub user: String,
+    pub date: NaiveDate,
+    pub at_utc: String,
+    pub checklist: Vec<crate::protocol::donning::ChecklistItem>,
+    /// One verdict per channel (256), left arm first.
+    pub verdicts: Vec<crate::signal::quality::ContactVerdict>,
+    pub bad_per_arm: Vec<usize>,
+    pub passed: bool,
+    /// Set when the clinician let collection start despite a failed check.
+    pub override_reason: Option<String>,
+}
+
 /// A recalibration, logged so accuracy drops can be explained later.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RecalibrationEvent {

@@ -20,6 +20,7 @@
 //! | `trials` | SessionId u64 BE, trial index u32 BE | postcard `Trial` |
 //! | `windows` | SessionId u64 BE, trial index u32 BE, window u32 BE | heatmap: 256 × f32 little-endian (1024 bytes), left arm 0..128 then right |
 //! | `recalibrations` | user `\0` date `\0` seq u32 BE | postcard `RecalibrationEvent` |
+//! | `donnings` | user `\0` date `\0` seq u32 BE | postcard `DonningRecord` (checklist, contact verdicts, gate, override reason) |
 //! | `models` *(reserved)* | user `\0` arm (`left`/`right`) `\0` ModelId u64 BE | model metadata + safetensors bytes |
 //! | `vocab_decisions` *(reserved)* | user `\0` date `\0` seq u32 BE | vocabulary screening decision |
 //! | `motion_tests` *(reserved)* | user `\0` date `\0` seq u32 BE | online motion test result |
@@ -76,6 +77,7 @@ pub mod tree {
     pub const TRIALS: &str = "trials";
     pub const WINDOWS: &str = "windows";
     pub const RECALIBRATIONS: &str = "recalibrations";
+    pub const DONNINGS: &str = "donnings";
     pub const MODELS: &str = "models";
     pub const VOCAB_DECISIONS: &str = "vocab_decisions";
     pub const MOTION_TESTS: &str = "motion_tests";
@@ -152,6 +154,12 @@ pub const TREES: &[TreeSpec] = &[
         tree::RECALIBRATIONS,
         "user \\0 YYYY-MM-DD \\0 seq u32be",
         "postcard RecalibrationEvent",
+        false,
+    ),
+    spec(
+        tree::DONNINGS,
+        "user \\0 YYYY-MM-DD \\0 seq u32be",
+        "postcard DonningRecord",
         false,
     ),
     spec(

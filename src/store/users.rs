@@ -4,7 +4,7 @@ use chrono::NaiveDate;
 
 use super::Store;
 use super::error::StoreError;
-use super::records::{Day, RecalibrationEvent, User, validate_user_id};
+use super::records::{Day, DonningRecord, RecalibrationEvent, User, validate_user_id};
 use super::schema::{self, date_text};
 
 impl Store {
@@ -155,6 +155,44 @@ impl Store {
                     || render_user_key("recalibrations", &k),
                     &v,
                 )
+            })
+            .collect()
+    }
+
+    /// Records a donning check (after the user's others of that day).
+    pub fn add_donning(&self, d: &DonningRecord) -> Result<(), StoreError> {
+        schema::check_date(d.date)?;
+        let value = schema::encode("donning", d)?;
+        let _g = self.lock();
+        self.require_user(&d.user)?;
+        let seq = self.next_seq(&self.inner.donnings, &d.user, d.date)?;
+        self.inner
+            .donnings
+            .insert(schema::user_day_seq_key(&d.user, d.date, seq), value)
+            .map_err(|e| self.db_err(e))?;
+        self.sync()
+    }
+
+    /// The user's donning checks (of one day, or all), in date then recording order.
+    pub fn donnings(
+        &self,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<DonningRecord>, StoreError> {
+        self.require_user(user)?;
+        let prefix = match date {
+            Some(d) => {
+                schema::check_date(d)?;
+                schema::user_day_prefix(user, d)
+            }
+            None => schema::user_prefix(user),
+        };
+        self.inner
+            .donnings
+            .scan_prefix(prefix)
+            .map(|kv| {
+                let (k, v) = kv.map_err(|e| self.db_err(e))?;
+                schema::decode("donning", || render_user_key("donnings", &k), &v)
             })
             .collect()
     }
