@@ -119,16 +119,13 @@ impl Store {
 
     /// Logs a recalibration (after the user's others of that day).
     pub fn add_recalibration(&self, e: &RecalibrationEvent) -> Result<(), StoreError> {
-        schema::check_date(e.date)?;
-        let value = schema::encode("recalibration", e)?;
-        let _g = self.lock();
-        self.require_user(&e.user)?;
-        let seq = self.next_seq(&self.inner.recalibrations, &e.user, e.date)?;
-        self.inner
-            .recalibrations
-            .insert(schema::user_day_seq_key(&e.user, e.date, seq), value)
-            .map_err(|e| self.db_err(e))?;
-        self.sync()
+        self.append_per_day(
+            &self.inner.recalibrations,
+            "recalibration",
+            &e.user,
+            e.date,
+            e,
+        )
     }
 
     /// The user's recalibrations (of one day, or all), in date then logging order.
@@ -137,40 +134,18 @@ impl Store {
         user: &str,
         date: Option<NaiveDate>,
     ) -> Result<Vec<RecalibrationEvent>, StoreError> {
-        self.require_user(user)?;
-        let prefix = match date {
-            Some(d) => {
-                schema::check_date(d)?;
-                schema::user_day_prefix(user, d)
-            }
-            None => schema::user_prefix(user),
-        };
-        self.inner
-            .recalibrations
-            .scan_prefix(prefix)
-            .map(|kv| {
-                let (k, v) = kv.map_err(|e| self.db_err(e))?;
-                schema::decode(
-                    "recalibration",
-                    || render_user_key("recalibrations", &k),
-                    &v,
-                )
-            })
-            .collect()
+        self.scan_per_day(
+            &self.inner.recalibrations,
+            "recalibration",
+            "recalibrations",
+            user,
+            date,
+        )
     }
 
     /// Records a donning check (after the user's others of that day).
     pub fn add_donning(&self, d: &DonningRecord) -> Result<(), StoreError> {
-        schema::check_date(d.date)?;
-        let value = schema::encode("donning", d)?;
-        let _g = self.lock();
-        self.require_user(&d.user)?;
-        let seq = self.next_seq(&self.inner.donnings, &d.user, d.date)?;
-        self.inner
-            .donnings
-            .insert(schema::user_day_seq_key(&d.user, d.date, seq), value)
-            .map_err(|e| self.db_err(e))?;
-        self.sync()
+        self.append_per_day(&self.inner.donnings, "donning", &d.user, d.date, d)
     }
 
     /// The user's donning checks (of one day, or all), in date then recording order.
@@ -179,6 +154,37 @@ impl Store {
         user: &str,
         date: Option<NaiveDate>,
     ) -> Result<Vec<DonningRecord>, StoreError> {
+        self.scan_per_day(&self.inner.donnings, "donning", "donnings", user, date)
+    }
+
+    /// Appends a record under `user \0 date \0 next seq` of a per-day log tree, durably.
+    fn append_per_day<T: serde::Serialize>(
+        &self,
+        tree: &sled::Tree,
+        what: &'static str,
+        user: &str,
+        date: NaiveDate,
+        record: &T,
+    ) -> Result<(), StoreError> {
+        schema::check_date(date)?;
+        let value = schema::encode(what, record)?;
+        let _g = self.lock();
+        self.require_user(user)?;
+        let seq = self.next_seq(tree, user, date)?;
+        tree.insert(schema::user_day_seq_key(user, date, seq), value)
+            .map_err(|e| self.db_err(e))?;
+        self.sync()
+    }
+
+    /// A per-day log's records of one user (one day, or all), in date then seq order.
+    fn scan_per_day<T: serde::de::DeserializeOwned>(
+        &self,
+        tree: &sled::Tree,
+        what: &'static str,
+        tree_name: &'static str,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<T>, StoreError> {
         self.require_user(user)?;
         let prefix = match date {
             Some(d) => {
@@ -187,12 +193,10 @@ impl Store {
             }
             None => schema::user_prefix(user),
         };
-        self.inner
-            .donnings
-            .scan_prefix(prefix)
+        tree.scan_prefix(prefix)
             .map(|kv| {
                 let (k, v) = kv.map_err(|e| self.db_err(e))?;
-                schema::decode("donning", || render_user_key("donnings", &k), &v)
+                schema::decode(what, || render_user_key(tree_name, &k), &v)
             })
             .collect()
     }
