@@ -437,7 +437,12 @@ fn donning_checks_are_recorded_per_user_and_day_with_their_override_reason() {
     let dir = tempfile::tempdir().unwrap();
     let store = myoteleop::store::Store::open(&dir.path().join("db")).unwrap();
     let t = myoteleop::profile::ProfileTemplate::builtin("demo").unwrap();
-    store.create_user(&myoteleop::store::User::from_template("p1", "P 1", &t, "2026-12-14T00:00:00Z".into()).unwrap()).unwrap();
+    store
+        .create_user(
+            &myoteleop::store::User::from_template("p1", "P 1", &t, "2026-12-14T00:00:00Z".into())
+                .unwrap(),
+        )
+        .unwrap();
     let date = chrono::NaiveDate::from_ymd_opt(2026, 12, 14).unwrap();
     let mut verdicts = vec![ContactVerdict::Ok; 256];
     verdicts[7] = ContactVerdict::Dead;
@@ -452,10 +457,19 @@ fn donning_checks_are_recorded_per_user_and_day_with_their_override_reason() {
         override_reason: Some("seam over electrode 7, checked by hand".into()),
     };
     store.add_donning(&rec).unwrap();
-    let second = DonningRecord { passed: true, override_reason: None, ..rec.clone() };
+    let second = DonningRecord {
+        passed: true,
+        override_reason: None,
+        ..rec.clone()
+    };
     store.add_donning(&second).unwrap();
     let got = store.donnings("p1", Some(date)).unwrap();
     assert_eq!(got, vec![rec, second]);
-    assert!(store.donnings("p1", Some(date.succ_opt().unwrap())).unwrap().is_empty());
+    assert!(
+        store
+            .donnings("p1", Some(date.succ_opt().unwrap()))
+            .unwrap()
+            .is_empty()
+    );
     assert!(store.donnings("nobody", None).is_err());
 }

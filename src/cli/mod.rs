@@ -121,7 +121,8 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
 
 fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
     tracing::info!(db = %paths.db.display(), source = %a.source, "opening the TUI");
-    let (source, sim): (Box<dyn crate::signal::SignalSource>, _) = if a.source == "sim" {
+    // the monitor's stream; the donning check and sessions open fresh ones from `spec`
+    let (source, sim, spec): (Box<dyn crate::signal::SignalSource>, _, _) = if a.source == "sim" {
         let mut cfg = SleevesConfig::demo(a.seed);
         cfg.mains_hz = a.mains;
         if !a.no_faults {
@@ -129,7 +130,12 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
         }
         let sleeves = SimulatedSleeves::new(cfg)?;
         let control = sleeves.control();
-        (Box::new(sleeves), Some(control))
+        let spec = crate::tui::SourceSpec::Sim {
+            seed: a.seed,
+            faults: !a.no_faults,
+            mains_hz: a.mains,
+        };
+        (Box::new(sleeves), Some(control), spec)
     } else {
         let spec = FileSpec {
             path: PathBuf::from(&a.source),
@@ -137,7 +143,7 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
             channels: a.channels,
             rate_hz: a.rate,
         };
-        (open_file(&spec)?, None)
+        (open_file(&spec)?, None, crate::tui::SourceSpec::File(spec))
     };
     crate::tui::run(crate::tui::TuiOptions {
         source,
@@ -147,6 +153,8 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
         mains_hz: Some(a.mains),
         user: "demo".into(),
         day: chrono::Local::now().format("%Y-%m-%d").to_string(),
+        source_spec: Some(spec),
+        db: Some(paths.db.clone()),
     })
 }
 

@@ -14,8 +14,13 @@ use crate::signal::StreamInfo;
 use crate::signal::layout::Arm;
 use crate::signal::sim::SimControl;
 use crate::tui::event::AppEvent;
+use std::sync::mpsc::SyncSender;
+
+use crate::store::Store;
+use crate::tui::calib::{CalibSetup, Ctx};
 use crate::tui::screens::{
-    MonitorLayout, MonitorMsg, MonitorScreen, Screen, ScreenId, SimSteering,
+    DashboardScreen, DonningScreen, MonitorLayout, MonitorMsg, MonitorScreen, Nav, Screen,
+    ScreenId, SessionScreen, SimSteering, UsersScreen,
 };
 use crate::tui::stream::StreamView;
 use crate::tui::theme;
@@ -30,7 +35,13 @@ pub const MIN_HEIGHT: u16 = 20;
 pub const GLOBAL_KEYS: &[(&str, &str)] = &[
     ("?", "show / hide this help"),
     ("Esc", "close this help"),
-    ("q / Ctrl-C", "quit"),
+    ("q / Ctrl-C", "quit (Ctrl-C only while typing)"),
+];
+
+/// Keys of the monitor that open the calibration screens.
+pub const CALIBRATION_KEYS: &[(&str, &str)] = &[
+    ("u", "users: choose or create"),
+    ("d", "today's dashboard of the selected user"),
 ];
 
 /// What the user (through keys) asks the app to do.
@@ -44,6 +55,10 @@ pub enum Message {
     CloseHelp,
     /// Something for the signal monitor.
     Monitor(MonitorMsg),
+    /// A key for the calibration screen in front (users, dashboard, donning, session).
+    Screen(KeyEvent),
+    /// Bring a screen to the front.
+    Go(ScreenId),
 }
 
 /// The whole TUI state.
@@ -54,6 +69,11 @@ pub struct App {
     stream: StreamView,
     active: ScreenId,
     monitor: MonitorScreen,
+    ctx: Ctx,
+    users: UsersScreen,
+    dashboard: DashboardScreen,
+    donning: DonningScreen,
+    session: SessionScreen,
     help_open: bool,
     quit: bool,
 }
@@ -69,9 +89,17 @@ impl App {
         day: impl Into<String>,
     ) -> Self {
         let stream = StreamView::new(info);
+        let day: String = day.into();
+        let today = chrono::NaiveDate::parse_from_str(&day, "%Y-%m-%d")
+            .unwrap_or_else(|_| chrono::Local::now().date_naive());
         App {
             user: user.into(),
-            day: day.into(),
+            day,
+            ctx: Ctx::new(CalibSetup::new(None, None, today)),
+            users: UsersScreen::default(),
+            dashboard: DashboardScreen::default(),
+            donning: DonningScreen::default(),
+            session: SessionScreen::default(),
             monitor: MonitorScreen::new(stream.clone(), sim.map(|c| SimSteering::new(c, 0, true))),
             stream,
             active: ScreenId::Monitor,
@@ -94,6 +122,21 @@ impl App {
         if let Some(s) = self.monitor_sim_mut() {
             *s = SimSteering::new(s.control().clone(), s.donning_seed(), on);
         }
+        self
+    }
+
+    /// The database, fresh streams, protocols and day of the calibration screens.
+    pub fn with_calibration(mut self, setup: CalibSetup) -> Self {
+        self.day = setup.today.to_string();
+        self.ctx.setup = setup;
+        self
+    }
+
+    /// The channel background threads (donning stream, session runner) report into. Without
+    /// it (tests) those screens start no threads and are driven by the events fed to
+    /// [`App::update`].
+    pub fn with_events(mut self, tx: SyncSender<AppEvent>) -> Self {
+        self.ctx.tx = Some(tx);
         self
     }
 
@@ -126,6 +169,19 @@ impl App {
                 self.monitor.on_display_dropped(n);
                 true
             }
+            AppEvent::Donning(ev) => {
+                self.donning.on_event(&ev);
+                self.active == ScreenId::Donning
+            }
+            AppEvent::Runner(u) => {
+                let ended = matches!(u, crate::protocol::runner::RunnerUpdate::Ended { .. });
+                self.session.on_update(u);
+                if ended {
+                    // an MVC session changed the user's references
+                    let _ = self.ctx.reload_user();
+                }
+                self.active == ScreenId::Session
+            }
             // The run loop ends the app on these; nothing to show.
             AppEvent::InputFailed(_) | AppEvent::ThreadPanicked(_) => false,
         }
@@ -136,6 +192,12 @@ impl App {
     /// unseen.
     pub fn on_key(&self, key: KeyEvent) -> Option<Message> {
         let ctrl = key.modifiers.contains(KeyModifiers::CONTROL);
+        if self.screen().captures_text() && !self.help_open {
+            if key.code == KeyCode::Char('c') && ctrl {
+                return Some(Message::Quit);
+            }
+            return self.screen().on_key(key);
+        }
         match key.code {
             KeyCode::Char('c') if ctrl => return Some(Message::Quit),
             KeyCode::Char('q') if !ctrl => return Some(Message::Quit),
@@ -145,6 +207,13 @@ impl App {
         }
         if self.help_open {
             return None;
+        }
+        if self.active == ScreenId::Monitor {
+            match key.code {
+                KeyCode::Char('u') if !ctrl => return Some(Message::Go(ScreenId::Users)),
+                KeyCode::Char('d') if !ctrl => return Some(Message::Go(ScreenId::Dashboard)),
+                _ => {}
+            }
         }
         self.screen().on_key(key)
     }
@@ -156,14 +225,91 @@ impl App {
             Message::ToggleHelp => self.help_open = !self.help_open,
             Message::CloseHelp => self.help_open = false,
             Message::Monitor(m) => self.monitor.apply(m),
+            Message::Go(id) => self.navigate(Nav::Go(id)),
+            Message::Screen(key) => {
+                let nav = match self.active {
+                    ScreenId::Monitor => Nav::Stay,
+                    ScreenId::Users => {
+                        let before = self.ctx.user.as_ref().map(|u| u.id.clone());
+                        let nav = self.users.handle_key(key, &mut self.ctx);
+                        let after = self.ctx.user.as_ref().map(|u| u.id.clone());
+                        if after != before
+                            && let Some(id) = after
+                        {
+                            self.user = id;
+                        }
+                        nav
+                    }
+                    ScreenId::Dashboard => self.dashboard.handle_key(key, &mut self.ctx),
+                    ScreenId::Donning => self.donning.handle_key(key, &mut self.ctx),
+                    ScreenId::Session => self.session.handle_key(key, &mut self.ctx),
+                };
+                self.navigate(nav);
+            }
         }
+    }
+
+    /// Leaves the screen in front (stopping its stream or session) and enters another.
+    fn navigate(&mut self, nav: Nav) {
+        let target = match nav {
+            Nav::Stay => return,
+            Nav::Go(id) => id,
+            Nav::Session(_) => ScreenId::Session,
+        };
+        match self.active {
+            ScreenId::Donning if target != ScreenId::Donning => self.donning.stop(),
+            ScreenId::Session if target != ScreenId::Session => self.session.leave(&mut self.ctx),
+            _ => {}
+        }
+        match nav {
+            Nav::Go(ScreenId::Users) => self.users.refresh(&mut self.ctx),
+            Nav::Go(ScreenId::Dashboard) => self.dashboard.refresh(&mut self.ctx),
+            Nav::Go(ScreenId::Donning) => self.donning.enter(&mut self.ctx),
+            Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
+            _ => {}
+        }
+        self.active = target;
     }
 
     /// The screen in front.
     pub fn screen(&self) -> &dyn Screen {
         match self.active {
             ScreenId::Monitor => &self.monitor,
+            ScreenId::Users => &self.users,
+            ScreenId::Dashboard => &self.dashboard,
+            ScreenId::Donning => &self.donning,
+            ScreenId::Session => &self.session,
         }
+    }
+
+    /// The user screen.
+    pub fn users(&self) -> &UsersScreen {
+        &self.users
+    }
+
+    /// Today's dashboard.
+    pub fn dashboard(&self) -> &DashboardScreen {
+        &self.dashboard
+    }
+
+    /// The donning screen.
+    pub fn donning(&self) -> &DonningScreen {
+        &self.donning
+    }
+
+    /// The session screen.
+    pub fn session(&self) -> &SessionScreen {
+        &self.session
+    }
+
+    /// The database, once a screen has opened it.
+    pub fn store(&self) -> Option<&Store> {
+        self.ctx.opened_store()
+    }
+
+    /// The selected user's id, as the status bar shows it.
+    pub fn user(&self) -> &str {
+        &self.user
     }
 
     /// Which screen is in front.
@@ -245,7 +391,11 @@ impl App {
         let screen = self.screen();
         screen.draw(frame, body);
         if self.help_open {
-            let sections = [(screen.title(), screen.help()), ("Everywhere", GLOBAL_KEYS)];
+            let mut sections = vec![(screen.title(), screen.help())];
+            if self.active == ScreenId::Monitor {
+                sections.push(("Calibration", CALIBRATION_KEYS));
+            }
+            sections.push(("Everywhere", GLOBAL_KEYS));
             frame.render_widget(
                 HelpOverlay {
                     title: screen.title(),

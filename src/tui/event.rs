@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use crossterm::event::{Event, KeyEvent, KeyEventKind};
 
+use crate::protocol::runner::RunnerUpdate;
 use crate::signal::acquisition::AcquisitionEvent;
 
 /// Room in the event channel: about 2.5 s of 40 ms windows, far more than one draw needs.
@@ -47,6 +48,10 @@ pub enum AppEvent {
     Acquisition(AcquisitionEvent),
     /// Windows the display has dropped so far (cumulative), sent when the count changes.
     DisplayDropped(u64),
+    /// A message from the donning screen's own acquisition thread (contact check).
+    Donning(AcquisitionEvent),
+    /// A message from the session runner of the session screen.
+    Runner(RunnerUpdate),
     /// Reading the terminal failed; the app cannot take keys any more and exits.
     InputFailed(String),
     /// A background thread (named) panicked. The panic hook has already restored the terminal,
@@ -137,6 +142,7 @@ pub struct AcquisitionSink {
     tx: SyncSender<AppEvent>,
     dropped: u64,
     reported: u64,
+    wrap: fn(AcquisitionEvent) -> AppEvent,
 }
 
 impl Drop for AcquisitionSink {
@@ -156,6 +162,17 @@ impl AcquisitionSink {
             tx,
             dropped: 0,
             reported: 0,
+            wrap: AppEvent::Acquisition,
+        }
+    }
+
+    /// A sink for the donning screen's stream: its events arrive as [`AppEvent::Donning`].
+    pub fn for_donning(tx: SyncSender<AppEvent>) -> Self {
+        AcquisitionSink {
+            tx,
+            dropped: 0,
+            reported: 0,
+            wrap: AppEvent::Donning,
         }
     }
 
@@ -176,7 +193,7 @@ impl AcquisitionSink {
                     }
                 }
                 let is_window = matches!(ev, AcquisitionEvent::Window(_));
-                match self.tx.try_send(AppEvent::Acquisition(ev)) {
+                match self.tx.try_send((self.wrap)(ev)) {
                     Ok(()) => true,
                     Err(TrySendError::Full(_)) => {
                         if is_window {
@@ -187,24 +204,40 @@ impl AcquisitionSink {
                     Err(TrySendError::Disconnected(_)) => false,
                 }
             }
-            lifecycle => self.deliver_patiently(AppEvent::Acquisition(lifecycle)),
+            lifecycle => {
+                let ev = (self.wrap)(lifecycle);
+                deliver_patiently(&self.tx, ev)
+            }
         }
     }
+}
 
-    fn deliver_patiently(&mut self, mut ev: AppEvent) -> bool {
-        let deadline = Instant::now() + LIFECYCLE_PATIENCE;
-        loop {
-            match self.tx.try_send(ev) {
-                Ok(()) => return true,
-                Err(TrySendError::Disconnected(_)) => return false,
-                Err(TrySendError::Full(back)) => {
-                    if Instant::now() >= deadline {
-                        tracing::warn!(event = ?back, "UI not draining; lifecycle event lost");
-                        return true;
-                    }
-                    ev = back;
-                    std::thread::sleep(Duration::from_millis(5));
+/// The session runner's side of the channel: live windows and quality verdicts are dropped when
+/// the channel is full; cue events, the start and the end wait briefly for room (as
+/// [`AcquisitionSink`]'s lifecycle events), so the runner never blocks on a stalled UI.
+pub fn runner_sink(tx: SyncSender<AppEvent>) -> impl FnMut(RunnerUpdate) -> bool + Send + 'static {
+    move |u| match u {
+        RunnerUpdate::Live { .. } | RunnerUpdate::Quality(_) => !matches!(
+            tx.try_send(AppEvent::Runner(u)),
+            Err(TrySendError::Disconnected(_))
+        ),
+        other => deliver_patiently(&tx, AppEvent::Runner(other)),
+    }
+}
+
+fn deliver_patiently(tx: &SyncSender<AppEvent>, mut ev: AppEvent) -> bool {
+    let deadline = Instant::now() + LIFECYCLE_PATIENCE;
+    loop {
+        match tx.try_send(ev) {
+            Ok(()) => return true,
+            Err(TrySendError::Disconnected(_)) => return false,
+            Err(TrySendError::Full(back)) => {
+                if Instant::now() >= deadline {
+                    tracing::warn!(event = ?back, "UI not draining; lifecycle event lost");
+                    return true;
                 }
+                ev = back;
+                std::thread::sleep(Duration::from_millis(5));
             }
         }
     }

@@ -15,8 +15,10 @@
 //! to the screen.
 
 pub mod app;
+pub mod calib;
 pub mod event;
 pub mod screens;
+pub mod source;
 pub mod stream;
 pub mod theme;
 pub mod widgets;
@@ -28,7 +30,9 @@ use std::sync::mpsc::Receiver;
 use anyhow::Context;
 
 pub use app::{App, Message};
+pub use calib::CalibSetup;
 pub use event::AppEvent;
+pub use source::SourceSpec;
 
 use crate::clock::SystemClock;
 use crate::signal::acquisition::{Acquisition, AcquisitionConfig};
@@ -49,8 +53,12 @@ pub struct TuiOptions {
     pub mains_hz: Option<f64>,
     /// Shown in the status bar, e.g. "demo".
     pub user: String,
-    /// Shown in the status bar, e.g. "2026-12-14".
+    /// Shown in the status bar, e.g. "2026-12-14"; the day sessions and donnings are recorded on.
     pub day: String,
+    /// Where the donning check and sessions open their own, fresh stream (`None`: they cannot).
+    pub source_spec: Option<SourceSpec>,
+    /// The database (from `DataPaths`), opened when a calibration screen first needs it.
+    pub db: Option<std::path::PathBuf>,
 }
 
 /// Runs the TUI until the user quits. The terminal is restored on every way out: normal exit,
@@ -64,12 +72,21 @@ pub fn run(opts: TuiOptions) -> anyhow::Result<()> {
         mains_hz,
         user,
         day,
+        source_spec,
+        db,
     } = opts;
     let info = source.info().clone();
     tracing::info!(source = %info.label, rate_hz = info.sample_rate_hz, "TUI starting");
+    let today = chrono::NaiveDate::parse_from_str(&day, "%Y-%m-%d")
+        .unwrap_or_else(|_| chrono::Local::now().date_naive());
+    let mut setup = CalibSetup::new(db, source_spec, today);
+    setup.mains_hz = mains_hz;
+    let (tx, rx) = event::channel();
     let mut app = App::new(info, sim, user, day)
         .with_sim_seed(sim_seed)
-        .with_sim_faults(sim_faults);
+        .with_sim_faults(sim_faults)
+        .with_calibration(setup)
+        .with_events(tx.clone());
 
     let stop = Arc::new(AtomicBool::new(false));
     let mut cleanup = Cleanup {
@@ -77,7 +94,6 @@ pub fn run(opts: TuiOptions) -> anyhow::Result<()> {
         terminal_set_up: true,
     };
     let mut terminal = ratatui::try_init().context("cannot set up the terminal")?;
-    let (tx, rx) = event::channel();
     let input =
         event::spawn_input(tx.clone(), stop.clone()).context("cannot start the input thread")?;
     let ticker = event::spawn_ticker(tx.clone(), TICK_PERIOD, stop.clone())
@@ -100,6 +116,9 @@ pub fn run(opts: TuiOptions) -> anyhow::Result<()> {
     // The acquisition's sink sees the closed channel and the thread ends at its next window.
     drop(rx);
     acquisition.stop();
+    // A running session is aborted and joined; its sink sees the closed channel, so it cannot
+    // block on a full one.
+    drop(app);
     let _ = input.join();
     let _ = ticker.join();
     cleanup.terminal_set_up = false;

@@ -5,7 +5,12 @@
 //! where tests can drive it without a terminal. Later screens (user select, donning, MVC,
 //! collection, training, live control, review) implement [`Screen`] and get a [`ScreenId`].
 
+pub mod dashboard;
+pub mod donning;
+pub mod grids;
 pub mod monitor;
+pub mod session;
+pub mod users;
 
 use crossterm::event::KeyEvent;
 use ratatui::Frame;
@@ -13,13 +18,43 @@ use ratatui::layout::Rect;
 
 use crate::tui::app::Message;
 
+pub use dashboard::DashboardScreen;
+pub use donning::DonningScreen;
 pub use monitor::{MonitorLayout, MonitorMsg, MonitorScreen, ScaleMode, SimSteering};
+pub use session::SessionScreen;
+pub use users::UsersScreen;
 
 /// Which screen is in front.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ScreenId {
     /// The live signal monitor (heatmaps, contact quality, effort, stream health).
     Monitor,
+    /// Choose or create the user.
+    Users,
+    /// Today's done / next list of the selected user.
+    Dashboard,
+    /// Donning checklist and contact check.
+    Donning,
+    /// An MVC or collection session.
+    Session,
+}
+
+/// Which session the dashboard starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SessionKindChoice {
+    /// `sessions/mvc.toml`.
+    Mvc,
+    /// `sessions/daily-calibration.toml`.
+    Collection,
+}
+
+/// Where a calibration screen sends the app after a key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Nav {
+    Stay,
+    Go(ScreenId),
+    /// Open the session screen on a session of this kind.
+    Session(SessionKindChoice),
 }
 
 /// A screen of the TUI.
@@ -32,4 +67,9 @@ pub trait Screen {
     fn on_key(&self, key: KeyEvent) -> Option<Message>;
     /// This screen's keys, `(key, what it does)`, for the help overlay.
     fn help(&self) -> &'static [(&'static str, &'static str)];
+    /// Whether a text field has the keys: then only Ctrl-C acts globally, so `q` and `?` can be
+    /// typed.
+    fn captures_text(&self) -> bool {
+        false
+    }
 }
