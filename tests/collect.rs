@@ -344,3 +344,64 @@ fn sessions_refuse_what_cannot_work() {
     );
     assert!(e.contains("Motion Test"), "{e}");
 }
+
+#[test]
+fn days_and_recalibrations_are_logged_and_exported() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    bin(d)
+        .args([
+            "user",
+            "create",
+            "--id",
+            "P03",
+            "--template",
+            "study-participant",
+        ])
+        .assert()
+        .success();
+    let out = stdout(bin(d).args([
+        "day",
+        "--user",
+        "P03",
+        "--date",
+        "2026-12-14",
+        "--phase",
+        "standardized",
+        "--notes",
+        "day 6",
+    ]));
+    assert!(
+        out.contains("2026-12-14  standardized") && out.contains("day 6"),
+        "{out}"
+    );
+    let out = stdout(bin(d).args([
+        "recalibrate",
+        "--user",
+        "P03",
+        "--reason",
+        "sleeve-shift",
+        "--note",
+        "slid distally",
+        "--date",
+        "2026-12-14",
+    ]));
+    assert!(out.contains("(1 that day)"), "{out}");
+    let out = stdout(bin(d).args(["day", "--user", "P03"]));
+    assert!(out.contains("1 recalibrations"), "{out}");
+    let e = stderr_of_failure(bin(d).args(["recalibrate", "--user", "P03", "--reason", "boredom"]));
+    assert!(e.contains("boredom") && e.contains("sleeve-shift"), "{e}");
+    let export = d.join("x");
+    bin(d)
+        .args(["export", "--user", "P03", "--out"])
+        .arg(&export)
+        .assert()
+        .success();
+    let profile = std::fs::read_to_string(export.join("profile.json")).unwrap();
+    assert!(
+        profile.contains("sleeve-shift")
+            && profile.contains("slid distally")
+            && profile.contains("standardized"),
+        "{profile}"
+    );
+}

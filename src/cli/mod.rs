@@ -2,6 +2,7 @@
 //! library, and prints results. `myoteleop` alone opens the TUI.
 
 mod collect;
+mod day;
 mod logging;
 mod process;
 mod simulate;
@@ -53,6 +54,10 @@ pub enum Command {
     Collect(collect::CollectArgs),
     /// Write a user's records as CSV and JSON.
     Export(user::ExportArgs),
+    /// Show a user's study days, or set a day's phase and notes.
+    Day(day::DayArgs),
+    /// Log a recalibration and its reason (sleeve shift, impedance, fatigue, other).
+    Recalibrate(day::RecalibrateArgs),
 }
 
 /// Mains frequency: 60 Hz (Americas) or 50 Hz (most other countries).
@@ -116,6 +121,8 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::User(c)) => user::run(&c, paths),
         Some(Command::Collect(a)) => collect::run(&a, paths),
         Some(Command::Export(a)) => user::export(&a, paths),
+        Some(Command::Day(a)) => day::day(&a, paths),
+        Some(Command::Recalibrate(a)) => day::recalibrate(&a, paths),
     }
 }
 
