@@ -13,8 +13,7 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand};
 
 use crate::paths::DataPaths;
-use crate::signal::open::{FileFormat, FileSpec, open_file};
-use crate::signal::sim::{Donning, SimulatedSleeves, SleevesConfig};
+use crate::signal::open::{FileFormat, FileSpec};
 
 pub use logging::init_logging;
 
@@ -128,30 +127,22 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
 
 fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
     tracing::info!(db = %paths.db.display(), source = %a.source, "opening the TUI");
-    // the monitor's stream; the donning check and sessions open fresh ones from `spec`
-    let (source, sim, spec): (Box<dyn crate::signal::SignalSource>, _, _) = if a.source == "sim" {
-        let mut cfg = SleevesConfig::demo(a.seed);
-        cfg.mains_hz = a.mains;
-        if !a.no_faults {
-            cfg.donning = Donning::random(a.seed).with_demo_faults(a.seed);
-        }
-        let sleeves = SimulatedSleeves::new(cfg)?;
-        let control = sleeves.control();
-        let spec = crate::tui::SourceSpec::Sim {
+    let spec = if a.source == "sim" {
+        crate::tui::SourceSpec::Sim {
             seed: a.seed,
             faults: !a.no_faults,
             mains_hz: a.mains,
-        };
-        (Box::new(sleeves), Some(control), spec)
+        }
     } else {
-        let spec = FileSpec {
+        crate::tui::SourceSpec::File(FileSpec {
             path: PathBuf::from(&a.source),
             format: a.format,
             channels: a.channels,
             rate_hz: a.rate,
-        };
-        (open_file(&spec)?, None, crate::tui::SourceSpec::File(spec))
+        })
     };
+    // the monitor's stream; the donning check and sessions open fresh ones from `spec`
+    let (source, sim) = spec.open()?;
     crate::tui::run(crate::tui::TuiOptions {
         source,
         sim,
