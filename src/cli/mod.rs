@@ -85,15 +85,34 @@ pub struct TuiArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = parse_mains, value_name = "60|50")]
     pub mains: f64,
-    /// Format of a recording source (default: from its extension).
+    #[command(flatten)]
+    pub file: FileShape,
+}
+
+/// How to read a recording, for the commands that take one.
+#[derive(Debug, Clone, Default, Args)]
+pub struct FileShape {
+    /// File format (default: from the extension: .rhd, or .f32/.raw/.bin).
     #[arg(long, value_enum)]
     pub format: Option<FileFormat>,
-    /// Channels per frame of a raw f32 source.
+    /// Channels per frame (raw f32 only).
     #[arg(long)]
     pub channels: Option<usize>,
-    /// Sample rate of a raw f32 source, Hz.
+    /// Sample rate in Hz (raw f32 only; .rhd files carry theirs).
     #[arg(long)]
     pub rate: Option<f64>,
+}
+
+impl FileShape {
+    /// The file `path` read with these options.
+    pub fn spec(&self, path: PathBuf) -> FileSpec {
+        FileSpec {
+            path,
+            format: self.format,
+            channels: self.channels,
+            rate_hz: self.rate,
+        }
+    }
 }
 
 impl Default for TuiArgs {
@@ -103,9 +122,7 @@ impl Default for TuiArgs {
             seed: 7,
             no_faults: false,
             mains: 60.0,
-            format: None,
-            channels: None,
-            rate: None,
+            file: FileShape::default(),
         }
     }
 }
@@ -134,12 +151,7 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
             mains_hz: a.mains,
         }
     } else {
-        crate::tui::SourceSpec::File(FileSpec {
-            path: PathBuf::from(&a.source),
-            format: a.format,
-            channels: a.channels,
-            rate_hz: a.rate,
-        })
+        crate::tui::SourceSpec::File(a.file.spec(PathBuf::from(&a.source)))
     };
     // the monitor's stream; the donning check and sessions open fresh ones from `spec`
     let (source, sim) = spec.open()?;

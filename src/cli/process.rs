@@ -8,7 +8,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 
 use crate::signal::SignalError;
-use crate::signal::open::{FileFormat, FileSpec, open_file};
+use crate::signal::open::open_file;
 use crate::signal::pipeline::{Pipeline, PipelineConfig};
 use crate::signal::window::RmsWindow;
 
@@ -18,15 +18,8 @@ pub struct ProcessArgs {
     /// Recording to process (.rhd, or raw little-endian f32 µV with --channels and --rate).
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
-    /// File format (default: from the extension: .rhd, or .f32/.raw/.bin).
-    #[arg(long, value_enum)]
-    pub format: Option<FileFormat>,
-    /// Channels per frame (raw f32 only).
-    #[arg(long)]
-    pub channels: Option<usize>,
-    /// Sample rate in Hz (raw f32 only; .rhd files carry theirs).
-    #[arg(long)]
-    pub rate: Option<f64>,
+    #[command(flatten)]
+    pub file: super::FileShape,
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
@@ -40,12 +33,7 @@ const CHUNK_FRAMES: usize = 4000;
 
 pub fn run(a: &ProcessArgs) -> anyhow::Result<()> {
     let started = Instant::now();
-    let mut source = open_file(&FileSpec {
-        path: a.input.clone(),
-        format: a.format,
-        channels: a.channels,
-        rate_hz: a.rate,
-    })?;
+    let mut source = open_file(&a.file.spec(a.input.clone()))?;
     let info = source.info().clone();
     let mut pipeline = Pipeline::new(PipelineConfig {
         sample_rate_hz: info.sample_rate_hz,

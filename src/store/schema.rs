@@ -241,6 +241,17 @@ pub fn user_day_prefix(user: &str, date: NaiveDate) -> Vec<u8> {
     k
 }
 
+/// The scan prefix of one user's records: of one day (`user \0 date \0`) or all (`user \0`).
+pub fn user_or_day_prefix(user: &str, date: Option<NaiveDate>) -> Result<Vec<u8>, StoreError> {
+    match date {
+        Some(d) => {
+            check_date(d)?;
+            Ok(user_day_prefix(user, d))
+        }
+        None => Ok(user_prefix(user)),
+    }
+}
+
 /// `user \0 date \0 seq BE`: `sessions_by_user_day`, `recalibrations` and the reserved per-day trees.
 pub fn user_day_seq_key(user: &str, date: NaiveDate, seq: u32) -> Vec<u8> {
     let mut k = user_day_prefix(user, date);

@@ -67,13 +67,7 @@ impl Store {
         date: Option<NaiveDate>,
     ) -> Result<Vec<CollectionSession>, StoreError> {
         self.require_user(user)?;
-        let prefix = match date {
-            Some(d) => {
-                schema::check_date(d)?;
-                schema::user_day_prefix(user, d)
-            }
-            None => schema::user_prefix(user),
-        };
+        let prefix = schema::user_or_day_prefix(user, date)?;
         self.inner
             .sessions_by_user_day
             .scan_prefix(prefix)

@@ -186,13 +186,7 @@ impl Store {
         date: Option<NaiveDate>,
     ) -> Result<Vec<T>, StoreError> {
         self.require_user(user)?;
-        let prefix = match date {
-            Some(d) => {
-                schema::check_date(d)?;
-                schema::user_day_prefix(user, d)
-            }
-            None => schema::user_prefix(user),
-        };
+        let prefix = schema::user_or_day_prefix(user, date)?;
         tree.scan_prefix(prefix)
             .map(|kv| {
                 let (k, v) = kv.map_err(|e| self.db_err(e))?;
