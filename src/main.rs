@@ -26,9 +26,27 @@ fn main() -> ExitCode {
     match run(cli, &paths) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            tracing::error!(error = %format!("{e:#}"), "command failed");
-            eprintln!("myoteleop: {e:#}");
+            let reason = one_line(&e);
+            tracing::error!(error = %reason, "command failed");
+            eprintln!("myoteleop: {reason}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes on one line, leaving out a cause whose text an outer message
+/// already quotes (typed errors here name their cause in their own message).
+fn one_line(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }

@@ -270,6 +270,12 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .arg(&out),
     );
     assert!(e.contains("missing.rhd"), "{e}");
+    assert_eq!(e.lines().count(), 1, "one line: {e}");
+    assert_eq!(
+        e.matches("os error 2").count(),
+        1,
+        "the cause is said once: {e}"
+    );
 
     let e = fails(
         bin(p)
