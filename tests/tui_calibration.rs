@@ -193,13 +193,13 @@ fn the_dashboard_shows_mvc_missing_until_the_user_has_references() {
     assert!(screen(&a).contains("references for every gesture"));
 }
 
-fn quality(bad_per_arm: usize) -> AppEvent {
+fn quality(a: &App, bad_per_arm: usize) -> AppEvent {
     let mut v = vec![ContactVerdict::Ok; 256];
     for i in 0..bad_per_arm {
         v[i] = ContactVerdict::Dead;
         v[128 + i] = ContactVerdict::Noisy;
     }
-    AppEvent::Donning(AcquisitionEvent::Quality(v))
+    AppEvent::Donning(a.donning().generation(), AcquisitionEvent::Quality(v))
 }
 
 #[test]
@@ -211,7 +211,7 @@ fn donning_moves_the_gate_and_an_override_is_saved_with_its_reason() {
     key(&mut a, 'o');
     assert_eq!(a.active(), ScreenId::Donning);
     assert_eq!(a.donning().check().gate(), &Gate::ChecklistIncomplete);
-    a.update(quality(0));
+    a.update(quality(&a, 0));
     assert_eq!(a.donning().check().gate(), &Gate::ChecklistIncomplete);
     for c in ['1', '2', '3', '4', '5'] {
         key(&mut a, c);
@@ -220,7 +220,17 @@ fn donning_moves_the_gate_and_an_override_is_saved_with_its_reason() {
         a.donning().check().gate(),
         Gate::Checking { have: 0, .. }
     ));
-    a.update(quality(10));
+    // verdicts still queued from an earlier, stopped stream are not counted
+    let stale = match quality(&a, 10) {
+        AppEvent::Donning(g, ev) => AppEvent::Donning(g + 1, ev),
+        other => other,
+    };
+    a.update(stale);
+    assert!(matches!(
+        a.donning().check().gate(),
+        Gate::Checking { have: 0, .. }
+    ));
+    a.update(quality(&a, 10));
     assert!(
         screen(&a).contains("checking contacts 1/6"),
         "{}",
@@ -229,7 +239,7 @@ fn donning_moves_the_gate_and_an_override_is_saved_with_its_reason() {
     // not allowed yet: nothing saved
     key(&mut a, 's');
     for _ in 0..5 {
-        a.update(quality(10));
+        a.update(quality(&a, 10));
     }
     assert!(matches!(a.donning().check().gate(), Gate::Failed { .. }));
     let s = screen(&a);
@@ -268,7 +278,7 @@ fn a_passed_check_is_saved_and_r_restarts_it() {
         key(&mut a, c);
     }
     for _ in 0..6 {
-        a.update(quality(2));
+        a.update(quality(&a, 2));
     }
     assert_eq!(a.donning().check().gate(), &Gate::Passed);
     assert!(screen(&a).contains("PASSED"));
@@ -278,7 +288,7 @@ fn a_passed_check_is_saved_and_r_restarts_it() {
         Gate::Checking { have: 0, .. }
     ));
     for _ in 0..6 {
-        a.update(quality(2));
+        a.update(quality(&a, 2));
     }
     key(&mut a, 's');
     let recs = a.store().unwrap().donnings("P01", Some(day())).unwrap();

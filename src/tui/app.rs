@@ -169,7 +169,10 @@ impl App {
                 self.monitor.on_display_dropped(n);
                 true
             }
-            AppEvent::Donning(ev) => {
+            AppEvent::Donning(generation, ev) => {
+                if generation != self.donning.generation() {
+                    return false; // from a stream that has been stopped
+                }
                 self.donning.on_event(&ev);
                 self.active == ScreenId::Donning
             }

@@ -49,7 +49,9 @@ pub enum AppEvent {
     /// Windows the display has dropped so far (cumulative), sent when the count changes.
     DisplayDropped(u64),
     /// A message from the donning screen's own acquisition thread (contact check).
-    Donning(AcquisitionEvent),
+    /// An event of the donning screen's stream, tagged with the stream's generation so that
+    /// events still queued from a stream that was stopped are never counted by a new check.
+    Donning(u64, AcquisitionEvent),
     /// A message from the session runner of the session screen.
     Runner(RunnerUpdate),
     /// Reading the terminal failed; the app cannot take keys any more and exits.
@@ -142,7 +144,24 @@ pub struct AcquisitionSink {
     tx: SyncSender<AppEvent>,
     dropped: u64,
     reported: u64,
-    wrap: fn(AcquisitionEvent) -> AppEvent,
+    target: SinkTarget,
+}
+
+/// Which screen an acquisition stream feeds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SinkTarget {
+    Monitor,
+    /// The donning screen's stream of this generation.
+    Donning(u64),
+}
+
+impl SinkTarget {
+    fn wrap(self, ev: AcquisitionEvent) -> AppEvent {
+        match self {
+            SinkTarget::Monitor => AppEvent::Acquisition(ev),
+            SinkTarget::Donning(g) => AppEvent::Donning(g, ev),
+        }
+    }
 }
 
 impl Drop for AcquisitionSink {
@@ -162,17 +181,18 @@ impl AcquisitionSink {
             tx,
             dropped: 0,
             reported: 0,
-            wrap: AppEvent::Acquisition,
+            target: SinkTarget::Monitor,
         }
     }
 
-    /// A sink for the donning screen's stream: its events arrive as [`AppEvent::Donning`].
-    pub fn for_donning(tx: SyncSender<AppEvent>) -> Self {
+    /// A sink for the donning screen's stream `generation`: its events arrive as
+    /// [`AppEvent::Donning`].
+    pub fn for_donning(tx: SyncSender<AppEvent>, generation: u64) -> Self {
         AcquisitionSink {
             tx,
             dropped: 0,
             reported: 0,
-            wrap: AppEvent::Donning,
+            target: SinkTarget::Donning(generation),
         }
     }
 
@@ -193,7 +213,7 @@ impl AcquisitionSink {
                     }
                 }
                 let is_window = matches!(ev, AcquisitionEvent::Window(_));
-                match self.tx.try_send((self.wrap)(ev)) {
+                match self.tx.try_send(self.target.wrap(ev)) {
                     Ok(()) => true,
                     Err(TrySendError::Full(_)) => {
                         if is_window {
@@ -205,7 +225,7 @@ impl AcquisitionSink {
                 }
             }
             lifecycle => {
-                let ev = (self.wrap)(lifecycle);
+                let ev = self.target.wrap(lifecycle);
                 deliver_patiently(&self.tx, ev)
             }
         }

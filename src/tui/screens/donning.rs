@@ -42,6 +42,8 @@ pub struct DonningScreen {
     message: Option<(String, bool)>,
     saved: bool,
     acquisition: Option<Acquisition>,
+    /// Bumped on every (re-)entry; tags the events of the stream started then.
+    generation: u64,
 }
 
 impl Default for DonningScreen {
@@ -54,6 +56,7 @@ impl Default for DonningScreen {
             message: None,
             saved: false,
             acquisition: None,
+            generation: 0,
         }
     }
 }
@@ -62,13 +65,15 @@ impl DonningScreen {
     /// A fresh check; starts the stream when the app has an event channel and a source.
     pub fn enter(&mut self, ctx: &mut Ctx) {
         self.stop();
+        let generation = self.generation + 1;
         *self = DonningScreen::default();
+        self.generation = generation;
         let (Some(tx), Some(spec)) = (ctx.tx.clone(), ctx.setup.source.clone()) else {
             self.message = Some(("no live stream in this mode".into(), false));
             return;
         };
         let started = spec.open().and_then(|(source, _)| {
-            let mut sink = AcquisitionSink::for_donning(tx);
+            let mut sink = AcquisitionSink::for_donning(tx, generation);
             Ok(Acquisition::spawn(
                 source,
                 Arc::new(SystemClock::new()),
@@ -83,6 +88,11 @@ impl DonningScreen {
             Ok(a) => self.acquisition = Some(a),
             Err(e) => self.message = Some((format!("cannot start the stream: {e:#}"), false)),
         }
+    }
+
+    /// Which stream the screen listens to; events of other generations are stale.
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// Stops the stream (leaving the screen).
