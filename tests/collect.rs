@@ -318,6 +318,15 @@ fn sessions_refuse_what_cannot_work() {
         e.contains("no MVC reference") && e.contains("mvc.toml"),
         "{e}"
     );
+    // a refused start leaves no half-made session behind
+    let export = d.join("refused");
+    bin(d)
+        .args(["export", "--user", "P02", "--out"])
+        .arg(&export)
+        .assert()
+        .success();
+    let (_, sessions) = csv_rows(&export.join("sessions.csv"));
+    assert!(sessions.is_empty(), "{sessions:?}");
     let bad = d.join("bad.toml");
     std::fs::write(
         &bad,

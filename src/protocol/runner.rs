@@ -196,6 +196,27 @@ fn prepare(setup: RunnerSetup) -> Result<Prepared, RunnerError> {
         ProtocolKind::Mvc => SessionKind::Mvc,
         ProtocolKind::TargetedRecollection => SessionKind::TargetedRecollection,
     };
+    // Checked before a session is created, so a refused start leaves nothing behind.
+    if !p.effort_bands.is_empty() {
+        for (arm, v) in &user.vocabulary {
+            for g in v
+                .iter()
+                .filter(|g| **g != Gesture::Rest && gestures.contains(g))
+            {
+                if !user
+                    .mvc_reference_uv
+                    .get(arm)
+                    .is_some_and(|m| m.get(g).is_some_and(|r| *r > 0.0))
+                {
+                    return Err(RunnerError::Precondition(format!(
+                        "user {} has no MVC reference for {g} on the {} arm; run the MVC protocol (sessions/mvc.toml) first",
+                        user.id,
+                        arm.name()
+                    )));
+                }
+            }
+        }
+    }
     let today = store.sessions(&user.id, Some(setup.date))?;
     let unfinished = today
         .iter()
@@ -245,26 +266,6 @@ fn prepare(setup: RunnerSetup) -> Result<Prepared, RunnerError> {
         }
     };
     let band = session.effort_band.map(|b| (b.low_pct, b.high_pct));
-    if band.is_some() {
-        for (arm, v) in &user.vocabulary {
-            for g in v
-                .iter()
-                .filter(|g| **g != Gesture::Rest && gestures.contains(g))
-            {
-                if !user
-                    .mvc_reference_uv
-                    .get(arm)
-                    .is_some_and(|m| m.get(g).is_some_and(|r| *r > 0.0))
-                {
-                    return Err(RunnerError::Precondition(format!(
-                        "user {} has no MVC reference for {g} on the {} arm; run the MVC protocol (sessions/mvc.toml) first",
-                        user.id,
-                        arm.name()
-                    )));
-                }
-            }
-        }
-    }
     let spec = WindowSpec::for_rate(info.sample_rate_hz)?;
     let config = EngineConfig {
         timing: p.timing,
