@@ -368,8 +368,7 @@ fn run_inner(
         .map(|(c, cfg)| CueFollower::new(c, cfg, band));
     let offset = p.offset_s;
     let mut started = false;
-    let mut ended = false;
-    let mut aborted = false;
+    let mut ended: Option<SessionStatus> = None;
     for ev in rx.iter() {
         match ev {
             AcquisitionEvent::Frames { frames, .. } => {
@@ -389,10 +388,7 @@ fn run_inner(
                         RunnerCommand::Resume => CueInput::Resume { now_s },
                         RunnerCommand::RedoLast => CueInput::RedoLast { now_s },
                         RunnerCommand::SkipGesture => CueInput::SkipGesture { now_s },
-                        RunnerCommand::Abort => {
-                            aborted = true;
-                            CueInput::Abort { now_s }
-                        }
+                        RunnerCommand::Abort => CueInput::Abort { now_s },
                     };
                     events.extend(p.engine.handle(input));
                 }
@@ -400,8 +396,13 @@ fn run_inner(
                     start_s,
                     rms: &f.window.rms_uv,
                 }));
-                if deliver(events, now_s, p, &store, &mut follower, &mut writer, sink)? {
-                    ended = true;
+                let d = deliver(events, now_s, p, &store, &mut follower, &mut writer, sink)?;
+                if let Some(status) = d.over {
+                    ended = Some(status);
+                    break;
+                }
+                if !d.listening {
+                    // nobody to show the session to: stop, leaving it resumable
                     break;
                 }
                 if let Some(fl) = follower.as_mut() {
@@ -432,8 +433,7 @@ fn run_inner(
             AcquisitionEvent::Ended(_) => {
                 let events = p.engine.handle(CueInput::Abort { now_s: 0.0 });
                 deliver(events, 0.0, p, &store, &mut follower, &mut writer, sink)?;
-                aborted = true;
-                ended = true;
+                ended = Some(SessionStatus::Aborted);
                 break;
             }
             AcquisitionEvent::Failed(reason) => {
@@ -447,12 +447,8 @@ fn run_inner(
     }
     acquisition.stop();
     writer.finish().map_err(|e| e.to_string())?;
-    if ended {
-        p.session.status = if aborted {
-            SessionStatus::Aborted
-        } else {
-            SessionStatus::Completed
-        };
+    if let Some(status) = ended {
+        p.session.status = status;
         p.session.ended_utc = Some(now_utc());
         store
             .update_session(&p.session)
@@ -466,9 +462,18 @@ fn run_inner(
     Ok(())
 }
 
-/// Stores every completed trial (recording synced first, then the trial: both durable before
-/// the next input reaches the engine), lets the simulated participant react, and reports.
-/// Returns `true` when the session is over or nobody listens.
+/// What delivering a batch of engine events led to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Delivered {
+    /// The engine finished (Completed) or was aborted (Aborted).
+    over: Option<SessionStatus>,
+    /// The UI still listens.
+    listening: bool,
+}
+
+/// Stores every completed trial (recording flushed first, then the trial committed: both
+/// before the next input reaches the engine), lets the simulated participant react, and
+/// reports. Storage never depends on the listener: a UI that went away loses no trial.
 fn deliver(
     events: Vec<CueEvent>,
     now_s: f64,
@@ -477,7 +482,11 @@ fn deliver(
     follower: &mut Option<CueFollower>,
     writer: &mut RhdWriter,
     sink: &mut impl FnMut(RunnerUpdate) -> bool,
-) -> Result<bool, String> {
+) -> Result<Delivered, String> {
+    let mut d = Delivered {
+        over: None,
+        listening: true,
+    };
     for ev in events {
         if let CueEvent::TrialCompleted {
             trial,
@@ -493,15 +502,19 @@ fn deliver(
                 update_mvc(store, &mut p.user, trial, effort_uv).map_err(|e| e.to_string())?;
             }
         }
-        let end = matches!(ev, CueEvent::Finished | CueEvent::Aborted);
+        match ev {
+            CueEvent::Finished => d.over = Some(SessionStatus::Completed),
+            CueEvent::Aborted => d.over = Some(SessionStatus::Aborted),
+            _ => {}
+        }
         if let Some(f) = follower.as_mut() {
             f.on_event(&ev);
         }
-        if !sink(RunnerUpdate::Engine { event: ev, now_s }) || end {
-            return Ok(true);
+        if d.listening {
+            d.listening = sink(RunnerUpdate::Engine { event: ev, now_s });
         }
     }
-    Ok(false)
+    Ok(d)
 }
 
 /// Stores the MVC reference of every arm that performed the trial's gesture.
