@@ -204,6 +204,12 @@ fn a_session_killed_with_sigkill_resumes_where_it_stopped() {
     child.wait().unwrap();
     assert_eq!(reported, 5);
 
+    // editing the protocol file mid-session does not change the session being resumed
+    let edited = std::fs::read_to_string(&protocol)
+        .unwrap()
+        .replace("sets = 2", "sets = 3");
+    std::fs::write(&protocol, edited).unwrap();
+
     // without --resume the unfinished session is not silently abandoned
     let e = stderr_of_failure(
         bin(d)

@@ -14,7 +14,7 @@
 //! steers with [`RunnerCommand`]s; it never waits on the runner.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::thread::JoinHandle;
@@ -264,6 +264,21 @@ fn prepare(setup: RunnerSetup) -> Result<Prepared, RunnerError> {
             })?;
             (s, Vec::new())
         }
+    };
+    // A resumed session continues the protocol it started with (its stored snapshot), even if
+    // the file has been edited since.
+    let resumed_protocol;
+    let (p, plan) = if already.is_empty() && !setup.resume {
+        (p, plan)
+    } else {
+        resumed_protocol = Protocol::parse(
+            Path::new(&format!("protocol snapshot of session {}", session.id)),
+            &session.protocol_toml,
+        )
+        .map_err(|e| RunnerError::Precondition(e.to_string()))?;
+        let gestures = cued_gestures(&resumed_protocol, &user.vocabulary, &setup.online_accuracy)?;
+        let plan = build_plan(&resumed_protocol, &gestures, &user.vocabulary);
+        (&resumed_protocol, plan)
     };
     let band = session.effort_band.map(|b| (b.low_pct, b.high_pct));
     let spec = WindowSpec::for_rate(info.sample_rate_hz)?;
