@@ -309,9 +309,10 @@ impl FilterBank {
 
 /// Sections run together on one tile of channels (their states fit in registers).
 const SECTIONS_PER_PASS: usize = 4;
-/// Channels per tile: eight AVX-512 (or sixteen AVX2) vectors of independent work per section,
-/// enough to hide the FMA latency of the recursion (measured: 64 beats 16 and 32).
-const TILE: usize = 32;
+/// Channels per tile: two AVX-512 (four AVX2) vectors per section. Measured on the 2-vCPU guest
+/// (A/B runs, best of 30): 16 gives 13.3 ms per 10 s of 256 channels, against 15.6 (8),
+/// 14.6–15.6 (32) and 15.6–18.2 (64); wider tiles spill their state out of registers.
+const TILE: usize = 16;
 
 /// Every frame of `data` through every section. Channels go in tiles of [`TILE`], frames inner,
 /// so that each tile's filter state stays in registers for the whole block — the state is
