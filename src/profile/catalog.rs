@@ -72,10 +72,14 @@ impl Catalog {
     }
 
     /// The built-in catalog.
+    /// Parsed once per process.
     pub fn builtin() -> Catalog {
-        // Checked by a unit test; a broken built-in catalog cannot ship.
-        Catalog::parse(Path::new("profiles/catalog.toml"), CATALOG_TOML)
-            .unwrap_or_else(|e| panic!("built-in catalog is invalid: {e}"))
+        static PARSED: std::sync::LazyLock<Catalog> = std::sync::LazyLock::new(|| {
+            // Checked by a unit test; a broken built-in catalog cannot ship.
+            Catalog::parse(Path::new("profiles/catalog.toml"), CATALOG_TOML)
+                .unwrap_or_else(|e| panic!("built-in catalog is invalid: {e}"))
+        });
+        PARSED.clone()
     }
 
     /// The cue for `g`.

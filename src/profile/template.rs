@@ -95,11 +95,23 @@ impl ProfileTemplate {
     }
 
     /// A built-in template by name (`demo`, `study-participant`, `exploratory`).
+    /// Parsed once per process: screens call this while drawing.
     pub fn builtin(name: &str) -> Option<Self> {
-        BUILTIN
+        static PARSED: std::sync::LazyLock<Vec<(&'static str, Option<ProfileTemplate>)>> =
+            std::sync::LazyLock::new(|| {
+                BUILTIN
+                    .iter()
+                    .map(|(n, text)| {
+                        let t =
+                            ProfileTemplate::parse(Path::new(&format!("profiles/{n}.toml")), text);
+                        (*n, t.ok())
+                    })
+                    .collect()
+            });
+        PARSED
             .iter()
             .find(|(n, _)| *n == name)
-            .and_then(|(n, text)| Self::parse(Path::new(&format!("profiles/{n}.toml")), text).ok())
+            .and_then(|(_, t)| t.clone())
     }
 
     fn validate(path: &Path, text: &str, f: TemplateFile) -> Result<Self, ConfigError> {

@@ -144,7 +144,6 @@ impl SessionScreen {
             SessionKindChoice::Collection => ctx.setup.collection.clone(),
         };
         *self = SessionScreen {
-            catalog: std::mem::replace(&mut self.catalog, Catalog::builtin()),
             protocol: Some(protocol.clone()),
             ..SessionScreen::default()
         };
