@@ -1,10 +1,16 @@
-//! Live control: how decoded gestures become robot motion. Built so far: the data that profiles
-//! carry — control modes with their gesture → motion mappings, the online-stability parameters —
-//! and the per-arm stability filter that the Motion Test runs; rate limiting, mode switching and
-//! safety come with the live-control issue.
+//! Live control: how decoded gestures become robot motion — the decoder (per arm: classifier →
+//! EMA → confidence gate → majority vote), control modes with their gesture → motion bindings,
+//! the controller (rate limit, mode chord, safety rules) and the motion speeds.
 
+pub mod controller;
+pub mod decoder;
 pub mod modes;
 pub mod stability;
 
-pub use modes::{Binding, Mode, ModeMapping, Motion};
+pub use controller::{
+    CommandSlot, ControlOutput, Controller, ControllerError, Operator, SafetyState, StopReason,
+    SwitchSource, SwitchStats,
+};
+pub use decoder::{ArmDecision, ArmDecoder, Decoder, DecoderError};
+pub use modes::{Axis, Binding, Mode, ModeMapping, Motion};
 pub use stability::{StabilityError, StabilityFilter, StabilityParams};

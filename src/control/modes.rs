@@ -69,6 +69,102 @@ pub enum Motion {
     WristRollRight,
 }
 
+/// A degree of freedom of the robot that motions drive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Axis {
+    BaseTranslate,
+    BaseRotate,
+    Lift,
+    Arm,
+    Gripper,
+    WristYaw,
+    WristPitch,
+    WristRoll,
+}
+
+impl Motion {
+    /// Every motion, in declaration order.
+    pub const ALL: [Motion; 16] = [
+        Motion::BaseForward,
+        Motion::BaseBackward,
+        Motion::BaseRotateLeft,
+        Motion::BaseRotateRight,
+        Motion::LiftUp,
+        Motion::LiftDown,
+        Motion::ArmExtend,
+        Motion::ArmRetract,
+        Motion::GripperOpen,
+        Motion::GripperClose,
+        Motion::WristYawLeft,
+        Motion::WristYawRight,
+        Motion::WristPitchUp,
+        Motion::WristPitchDown,
+        Motion::WristRollLeft,
+        Motion::WristRollRight,
+    ];
+
+    /// The axis this motion drives and its direction (+1 or −1). Positive is forward, left
+    /// (counter-clockwise seen from above), up, out, open; matching Stretch's joint signs.
+    pub fn axis(self) -> (Axis, f64) {
+        match self {
+            Motion::BaseForward => (Axis::BaseTranslate, 1.0),
+            Motion::BaseBackward => (Axis::BaseTranslate, -1.0),
+            Motion::BaseRotateLeft => (Axis::BaseRotate, 1.0),
+            Motion::BaseRotateRight => (Axis::BaseRotate, -1.0),
+            Motion::LiftUp => (Axis::Lift, 1.0),
+            Motion::LiftDown => (Axis::Lift, -1.0),
+            Motion::ArmExtend => (Axis::Arm, 1.0),
+            Motion::ArmRetract => (Axis::Arm, -1.0),
+            Motion::GripperOpen => (Axis::Gripper, 1.0),
+            Motion::GripperClose => (Axis::Gripper, -1.0),
+            Motion::WristYawLeft => (Axis::WristYaw, 1.0),
+            Motion::WristYawRight => (Axis::WristYaw, -1.0),
+            Motion::WristPitchUp => (Axis::WristPitch, 1.0),
+            Motion::WristPitchDown => (Axis::WristPitch, -1.0),
+            Motion::WristRollLeft => (Axis::WristRoll, 1.0),
+            Motion::WristRollRight => (Axis::WristRoll, -1.0),
+        }
+    }
+
+    /// The motion that drives `axis` in direction `sign` (> 0 positive).
+    pub fn along(axis: Axis, sign: f64) -> Motion {
+        let positive = sign > 0.0;
+        Motion::ALL
+            .into_iter()
+            .find(|m| m.axis().0 == axis && (m.axis().1 > 0.0) == positive)
+            .unwrap_or(Motion::BaseForward)
+    }
+
+    /// Kebab-case name, as in profiles.
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::BaseForward => "base-forward",
+            Motion::BaseBackward => "base-backward",
+            Motion::BaseRotateLeft => "base-rotate-left",
+            Motion::BaseRotateRight => "base-rotate-right",
+            Motion::LiftUp => "lift-up",
+            Motion::LiftDown => "lift-down",
+            Motion::ArmExtend => "arm-extend",
+            Motion::ArmRetract => "arm-retract",
+            Motion::GripperOpen => "gripper-open",
+            Motion::GripperClose => "gripper-close",
+            Motion::WristYawLeft => "wrist-yaw-left",
+            Motion::WristYawRight => "wrist-yaw-right",
+            Motion::WristPitchUp => "wrist-pitch-up",
+            Motion::WristPitchDown => "wrist-pitch-down",
+            Motion::WristRollLeft => "wrist-roll-left",
+            Motion::WristRollRight => "wrist-roll-right",
+        }
+    }
+}
+
+impl fmt::Display for Motion {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// "In `mode`, `gesture` on `arm` commands `motion`."
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -93,6 +189,16 @@ impl ModeMapping {
             .iter()
             .find(|b| b.mode == mode && b.arm == arm && b.gesture == gesture)
             .map(|b| b.motion)
+    }
+
+    /// The bindings of `mode`, in profile order (what the screen shows for the current mode).
+    pub fn of_mode(&self, mode: Mode) -> impl Iterator<Item = &Binding> {
+        self.bindings.iter().filter(move |b| b.mode == mode)
+    }
+
+    /// Every binding that commands `motion`.
+    pub fn bindings_for(&self, motion: Motion) -> impl Iterator<Item = &Binding> {
+        self.bindings.iter().filter(move |b| b.motion == motion)
     }
 
     /// Problems, each as one sentence: rest bound to a motion, a gesture outside the arm's

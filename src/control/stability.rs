@@ -186,6 +186,11 @@ impl StabilityFilter {
         &self.smoothed
     }
 
+    /// Predictions for `class` (or the rest index) among the last `vote_window` strides.
+    pub fn votes_for(&self, class: usize) -> usize {
+        self.counts.get(class).copied().unwrap_or(0)
+    }
+
     /// Forgets the average and the votes (a new test, a re-donned sleeve).
     pub fn reset(&mut self) {
         self.primed = false;

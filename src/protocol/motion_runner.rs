@@ -15,14 +15,15 @@ use std::thread::JoinHandle;
 use chrono::NaiveDate;
 
 use crate::clock::Clock;
-use crate::control::StabilityFilter;
+use crate::control::ArmDecoder;
 use crate::gesture::Gesture;
-use crate::learn::GestureClassifier;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::learn::motion_test::{
     MotionEvent, MotionItem, MotionPhase, MotionTestConfig, MotionTestEngine, Tally, motion_items,
 };
-use crate::signal::acquisition::{Acquisition, AcquisitionConfig, AcquisitionEvent};
+use crate::signal::acquisition::{
+    Acquisition, AcquisitionConfig, AcquisitionEvent, queue_capacity,
+};
 use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
@@ -156,26 +157,6 @@ impl Drop for MotionRunner {
     }
 }
 
-struct ArmDecoder {
-    arm: Arm,
-    classifier: Box<dyn GestureClassifier>,
-    filter: StabilityFilter,
-    probs: Vec<f32>,
-}
-
-impl ArmDecoder {
-    fn decide(&mut self, rms_uv: &[f32]) -> Gesture {
-        let heatmap = rms_uv.get(self.arm.channels()).unwrap_or_default();
-        self.classifier.probabilities(heatmap, &mut self.probs);
-        let i = self.filter.push(&self.probs);
-        self.classifier
-            .classes()
-            .get(i)
-            .copied()
-            .unwrap_or(Gesture::Rest)
-    }
-}
-
 struct Prepared {
     setup: MotionSetup,
     user: User,
@@ -210,18 +191,7 @@ fn prepare(mut setup: MotionSetup) -> Result<Prepared, MotionRunnerError> {
                 user.id
             ))
         })?;
-        let n = classifier.classes().len();
-        let rest = classifier
-            .classes()
-            .iter()
-            .position(|g| *g == Gesture::Rest)
-            .unwrap_or(n);
-        decoders.push(ArmDecoder {
-            arm: *arm,
-            filter: StabilityFilter::new(&user.stability, n, rest)?,
-            probs: vec![0.0; n],
-            classifier,
-        });
+        decoders.push(ArmDecoder::new(*arm, classifier, &user.stability)?);
     }
     Ok(Prepared {
         setup,
@@ -259,7 +229,7 @@ fn run_inner(
         config: *p.engine.config(),
         classifier: p.description.clone(),
     });
-    let (tx, rx) = mpsc::sync_channel::<AcquisitionEvent>(256);
+    let (tx, rx) = mpsc::sync_channel::<AcquisitionEvent>(queue_capacity(p.setup.sim.is_some()));
     let source = std::mem::replace(&mut p.setup.source, Box::new(crate::signal::raw::NoSource));
     let acquisition = Acquisition::spawn(
         source,
@@ -292,7 +262,7 @@ fn run_inner(
                 } else {
                     p.decoders
                         .iter_mut()
-                        .map(|d| (d.arm, d.decide(&f.window.rms_uv)))
+                        .map(|d| (d.arm(), d.decide(&f.window.rms_uv).gesture))
                         .collect()
                 };
                 if !decisions.is_empty() {
@@ -334,10 +304,10 @@ fn run_inner(
                         .iter()
                         .zip(&decisions)
                         .map(|(d, (_, g))| ArmLive {
-                            arm: d.arm,
+                            arm: d.arm(),
                             decision: *g,
-                            classes: d.classifier.classes().to_vec(),
-                            smoothed: d.filter.smoothed().to_vec(),
+                            classes: d.classes().to_vec(),
+                            smoothed: d.smoothed().to_vec(),
                         })
                         .collect(),
                     phase: p.engine.phase(),

@@ -27,7 +27,9 @@ use super::plan::{build_plan, cued_gestures};
 use crate::clock::Clock;
 use crate::gesture::Gesture;
 use crate::paths::DataPaths;
-use crate::signal::acquisition::{Acquisition, AcquisitionConfig, AcquisitionEvent};
+use crate::signal::acquisition::{
+    Acquisition, AcquisitionConfig, AcquisitionEvent, queue_capacity,
+};
 use crate::signal::intan::RhdWriter;
 use crate::signal::layout::two_sleeve_channel_names;
 use crate::signal::quality::ContactVerdict;
@@ -385,7 +387,7 @@ fn run_inner(
         done: p.done,
     });
 
-    let (tx, rx) = mpsc::sync_channel::<AcquisitionEvent>(256);
+    let (tx, rx) = mpsc::sync_channel::<AcquisitionEvent>(queue_capacity(p.setup.sim.is_some()));
     let mut acq_config = p.setup.acquisition;
     acq_config.forward_frames = p.setup.record_raw;
     let source = std::mem::replace(&mut p.setup.source, Box::new(crate::signal::raw::NoSource));

@@ -21,6 +21,26 @@ use super::window::RmsWindow;
 use super::{CHANNELS_PER_ARM, SignalError, SignalSource, StreamInfo};
 use crate::clock::Clock;
 
+/// Events a consumer's queue holds when the stream is a simulated participant who reacts to
+/// what the consumer decided (cues, effort feedback, decoded gestures): the acquisition blocks
+/// rather than run ahead, because a deeper queue would apply the participant's reactions seconds
+/// late in stream time whenever the consumer is slower than the stream (a CNN decoder at
+/// `--speed 100`), and the cues and the attempts would drift apart.
+pub const CLOSED_LOOP_QUEUE: usize = 2;
+
+/// Events a consumer's queue holds for an open-loop stream (hardware, a file): enough to ride
+/// out a slow store write without blocking the acquisition.
+pub const OPEN_LOOP_QUEUE: usize = 256;
+
+/// The queue for a consumer, closed loop when a simulated participant is steered.
+pub fn queue_capacity(closed_loop: bool) -> usize {
+    if closed_loop {
+        CLOSED_LOOP_QUEUE
+    } else {
+        OPEN_LOOP_QUEUE
+    }
+}
+
 /// How the acquisition runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AcquisitionConfig {

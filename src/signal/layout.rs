@@ -28,6 +28,14 @@ impl Arm {
     pub const BOTH: [Arm; 2] = [Arm::Left, Arm::Right];
 
     /// Position of the arm's block of channels in a two-sleeve stream.
+    /// The other arm.
+    pub fn other(self) -> Arm {
+        match self {
+            Arm::Left => Arm::Right,
+            Arm::Right => Arm::Left,
+        }
+    }
+
     pub fn index(self) -> usize {
         match self {
             Arm::Left => 0,

@@ -1,10 +1,11 @@
-//! The simulated participant. This part: following the cues of a calibration session
-//! (reaction time, effort variation, occasional lapses) by steering the simulated sleeves, so a
-//! whole session runs without a person. The twelve-day study and the task pilot come later.
+//! The simulated participant: following the cues of a calibration session (reaction time,
+//! effort variation, occasional lapses), attempting Motion Test cues, and piloting the robot
+//! through a task as a scripted user (`pilot`). The twelve-day study comes later.
 
 pub mod cue_follower;
+pub mod motion_follower;
+pub mod pilot;
 
 pub use cue_follower::{CueFollower, FollowerConfig};
-pub mod motion_follower;
-
 pub use motion_follower::MotionFollower;
+pub use pilot::{AxisGoal, Intent, PilotConfig, ScriptedPilot};

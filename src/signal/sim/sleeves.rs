@@ -106,6 +106,14 @@ struct ControlState {
 pub struct SimControl(Arc<Mutex<ControlState>>);
 
 impl SimControl {
+    /// A control not attached to any sleeves (tests of what steers them).
+    pub fn detached() -> SimControl {
+        SimControl(Arc::new(Mutex::new(ControlState {
+            commands: [ArmCommand::REST; 2],
+            redon: None,
+        })))
+    }
+
     fn lock(&self) -> std::sync::MutexGuard<'_, ControlState> {
         // A poisoned lock only means another thread panicked mid-update of plain data.
         self.0.lock().unwrap_or_else(|e| e.into_inner())

@@ -1,0 +1,424 @@
+//! The scripted pilot: a simulated user who knows the task's goal and drives the robot through
+//! the real pipeline. It only chooses which gesture to *attempt* (steering the simulated
+//! sleeves); what the robot does comes from simulated EMG → filters → CNN → decoder →
+//! controller, so decoding errors, the vote's delay and mode switching cost what they cost.
+//!
+//! Behaviour, modelled on how people teleoperate with few inputs:
+//! - One axis at a time, in the order the task's goals give (e.g. turn towards the target,
+//!   drive, turn to the final heading, then lift, arm, wrist, gripper).
+//! - The gesture for the needed motion comes from the current mode's bindings; if the mode has
+//!   none, the pilot holds wrist extension on both hands (the mode chord) until the mode changes.
+//! - Every change of intent takes a reaction time (log-normal, median 0.35 s, σ_ln 0.3, as the
+//!   cue follower) and passes through Rest (a person relaxes before attempting another gesture).
+//! - It stops early, anticipating its own reaction and the decoder's delay: it relaxes when the
+//!   remaining error is less than the distance the axis covers in `anticipation_s`.
+//! - Mistakes: with `mistake_probability` a new attempt is another gesture of that arm, noticed
+//!   and corrected after a reaction time.
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, LogNormal, Normal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::control::{Axis, Mode, ModeMapping, Motion};
+use crate::gesture::Gesture;
+use crate::signal::Arm;
+use crate::signal::sim::{ArmCommand, SimControl};
+
+/// One quantity the pilot brings to its target: `error` = target − current, in the axis's units
+/// (m or rad), with the rate it is changing at now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisGoal {
+    pub axis: Axis,
+    pub error: f64,
+    pub tolerance: f64,
+    /// d(current)/dt, same units per second.
+    pub rate: f64,
+}
+
+/// What the pilot is attempting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Intent {
+    Rest,
+    Gesture {
+        arm: Arm,
+        gesture: Gesture,
+    },
+    /// Wrist extension on both hands: "next mode".
+    ModeChord,
+}
+
+/// How the pilot behaves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PilotConfig {
+    pub reaction_median_s: f64,
+    pub reaction_sigma_ln: f64,
+    /// Effort of every attempt, % MVC (the collection bands' middle).
+    pub effort_pct: f64,
+    /// Trial-to-trial effort variation, fraction of `effort_pct`.
+    pub effort_sd_frac: f64,
+    /// Chance that a new attempt is the wrong gesture.
+    pub mistake_probability: f64,
+    /// How far ahead the pilot anticipates when stopping, s (reaction + the vote's release).
+    pub anticipation_s: f64,
+    pub seed: u64,
+}
+
+impl Default for PilotConfig {
+    fn default() -> Self {
+        PilotConfig {
+            reaction_median_s: 0.35,
+            reaction_sigma_ln: 0.3,
+            effort_pct: 25.0,
+            effort_sd_frac: 0.12,
+            mistake_probability: 0.05,
+            anticipation_s: 0.45,
+            seed: 1,
+        }
+    }
+}
+
+/// The pilot (module docs).
+#[derive(Debug)]
+pub struct ScriptedPilot {
+    control: SimControl,
+    config: PilotConfig,
+    rng: Xoshiro256PlusPlus,
+    /// What the sleeves are attempting now.
+    attempting: Intent,
+    /// A change of intent waiting for its reaction time: (when, what).
+    pending: Option<(f64, Intent)>,
+    /// A wrong attempt, corrected at this time.
+    mistake_until_s: Option<f64>,
+    /// Mode when the chord started: the chord is held until the mode differs.
+    chord_from: Option<Mode>,
+}
+
+impl ScriptedPilot {
+    pub fn new(control: SimControl, config: PilotConfig) -> ScriptedPilot {
+        control.set_both(ArmCommand::REST);
+        ScriptedPilot {
+            control,
+            config,
+            rng: Xoshiro256PlusPlus::seed_from_u64(config.seed ^ 0x9110_7000),
+            attempting: Intent::Rest,
+            pending: None,
+            mistake_until_s: None,
+            chord_from: None,
+        }
+    }
+
+    /// What the sleeves are attempting now.
+    pub fn attempting(&self) -> Intent {
+        self.attempting
+    }
+
+    fn reaction_s(&mut self) -> f64 {
+        LogNormal::new(
+            self.config.reaction_median_s.ln(),
+            self.config.reaction_sigma_ln,
+        )
+        .map(|d| d.sample(&mut self.rng))
+        .unwrap_or(self.config.reaction_median_s)
+    }
+
+    fn effort(&mut self) -> f64 {
+        let z: f64 = Normal::new(0.0, 1.0).map_or(0.0, |d| d.sample(&mut self.rng));
+        (self.config.effort_pct * (1.0 + self.config.effort_sd_frac * z)).clamp(1.0, 100.0)
+    }
+
+    /// What the pilot wants now, given the goals, the mode it sees and the bindings.
+    pub fn wanted(&self, mode: Mode, mapping: &ModeMapping, goals: &[AxisGoal]) -> Intent {
+        if let Some(from) = self.chord_from
+            && from == mode
+        {
+            return Intent::ModeChord;
+        }
+        let moving = match self.attempting {
+            Intent::Gesture { arm, gesture } => mapping.motion(mode, arm, gesture),
+            _ => None,
+        };
+        for g in goals {
+            let motion = Motion::along(g.axis, g.error);
+            let current = moving == Some(motion);
+            // keep going until the anticipated stop; start only outside the tolerance
+            let remaining = g.error.abs()
+                - if current {
+                    g.rate.abs() * self.config.anticipation_s
+                } else {
+                    0.0
+                };
+            let active = if current {
+                remaining > 0.3 * g.tolerance
+            } else {
+                g.error.abs() > g.tolerance
+            };
+            if !active {
+                continue;
+            }
+            if let Some(b) = mapping.of_mode(mode).find(|b| b.motion == motion) {
+                return Intent::Gesture {
+                    arm: b.arm,
+                    gesture: b.gesture,
+                };
+            }
+            if mapping.bindings_for(motion).next().is_some() {
+                return Intent::ModeChord;
+            }
+        }
+        Intent::Rest
+    }
+
+    /// Called every stride with the session time, the mode shown on screen, the bindings and
+    /// the task's goals in priority order.
+    pub fn update(&mut self, now_s: f64, mode: Mode, mapping: &ModeMapping, goals: &[AxisGoal]) {
+        if self.chord_from.is_some_and(|m| m != mode) {
+            self.chord_from = None;
+        }
+        if let Some(until) = self.mistake_until_s
+            && now_s >= until
+        {
+            self.mistake_until_s = None;
+            self.apply(Intent::Rest);
+        }
+        if let Some((at, intent)) = self.pending
+            && now_s >= at
+        {
+            self.pending = None;
+            self.start(now_s, intent, mode, mapping);
+        }
+        if self.pending.is_some() || self.mistake_until_s.is_some() {
+            return;
+        }
+        let wanted = self.wanted(mode, mapping, goals);
+        if wanted == self.attempting {
+            return;
+        }
+        // relaxing needs only the reaction; a new attempt starts from rest
+        if self.attempting != Intent::Rest {
+            let r = self.reaction_s();
+            self.pending = Some((now_s + r, Intent::Rest));
+        } else {
+            let r = self.reaction_s();
+            self.pending = Some((now_s + r, wanted));
+        }
+    }
+
+    fn start(&mut self, now_s: f64, intent: Intent, mode: Mode, mapping: &ModeMapping) {
+        match intent {
+            Intent::Gesture { arm, gesture }
+                if self.rng.random_bool(self.config.mistake_probability) =>
+            {
+                let others: Vec<Gesture> = mapping
+                    .of_mode(mode)
+                    .filter(|b| b.arm == arm && b.gesture != gesture)
+                    .map(|b| b.gesture)
+                    .collect();
+                if !others.is_empty() {
+                    let wrong = others[self.rng.random_range(0..others.len())];
+                    self.apply(Intent::Gesture {
+                        arm,
+                        gesture: wrong,
+                    });
+                    let r = self.reaction_s();
+                    self.mistake_until_s = Some(now_s + r);
+                    return;
+                }
+                self.apply(intent);
+            }
+            Intent::ModeChord => {
+                self.chord_from = Some(mode);
+                self.apply(intent);
+            }
+            _ => self.apply(intent),
+        }
+    }
+
+    fn apply(&mut self, intent: Intent) {
+        self.attempting = intent;
+        match intent {
+            Intent::Rest => self.control.set_both(ArmCommand::REST),
+            Intent::Gesture { arm, gesture } => {
+                let effort_pct = self.effort();
+                self.control.set(
+                    arm,
+                    ArmCommand {
+                        gesture,
+                        effort_pct,
+                    },
+                );
+                self.control.set(arm.other(), ArmCommand::REST);
+            }
+            Intent::ModeChord => {
+                for arm in Arm::BOTH {
+                    let effort_pct = self.effort();
+                    self.control.set(
+                        arm,
+                        ArmCommand {
+                            gesture: Gesture::WristExtension,
+                            effort_pct,
+                        },
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Binding;
+
+    fn mapping() -> ModeMapping {
+        let b = |mode, arm, gesture, motion| Binding {
+            mode,
+            arm,
+            gesture,
+            motion,
+        };
+        ModeMapping {
+            bindings: vec![
+                b(
+                    Mode::ArmDrive,
+                    Arm::Left,
+                    Gesture::WristFlexion,
+                    Motion::BaseForward,
+                ),
+                b(
+                    Mode::ArmDrive,
+                    Arm::Left,
+                    Gesture::WristExtension,
+                    Motion::BaseBackward,
+                ),
+                b(
+                    Mode::ArmGripper,
+                    Arm::Left,
+                    Gesture::WristExtension,
+                    Motion::LiftUp,
+                ),
+                b(
+                    Mode::ArmGripper,
+                    Arm::Left,
+                    Gesture::WristFlexion,
+                    Motion::LiftDown,
+                ),
+            ],
+        }
+    }
+
+    fn goal(axis: Axis, error: f64) -> AxisGoal {
+        AxisGoal {
+            axis,
+            error,
+            tolerance: 0.02,
+            rate: 0.0,
+        }
+    }
+
+    fn pilot() -> (ScriptedPilot, SimControl) {
+        let control = SimControl::detached();
+        let p = ScriptedPilot::new(
+            control.clone(),
+            PilotConfig {
+                mistake_probability: 0.0,
+                ..PilotConfig::default()
+            },
+        );
+        (p, control)
+    }
+
+    #[test]
+    fn the_pilot_attempts_the_bound_gesture_after_a_reaction_time() {
+        let (mut p, control) = pilot();
+        let goals = [goal(Axis::BaseTranslate, 1.0)];
+        p.update(0.0, Mode::ArmDrive, &mapping(), &goals);
+        assert_eq!(
+            control.get(Arm::Left).gesture,
+            Gesture::Rest,
+            "not before reacting"
+        );
+        for k in 1..=50 {
+            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+        }
+        assert_eq!(control.get(Arm::Left).gesture, Gesture::WristFlexion);
+        assert_eq!(control.get(Arm::Right).gesture, Gesture::Rest);
+        let effort = control.get(Arm::Left).effort_pct;
+        assert!((10.0..=40.0).contains(&effort), "{effort}");
+    }
+
+    #[test]
+    fn an_unbound_motion_makes_the_pilot_hold_the_chord_until_the_mode_changes() {
+        let (mut p, control) = pilot();
+        let goals = [goal(Axis::Lift, 0.3)];
+        for k in 0..50 {
+            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+        }
+        assert_eq!(p.attempting(), Intent::ModeChord);
+        assert_eq!(control.get(Arm::Right).gesture, Gesture::WristExtension);
+        // the mode changed: relax, then lift up
+        for k in 50..150 {
+            p.update(0.04 * k as f64, Mode::ArmGripper, &mapping(), &goals);
+        }
+        assert_eq!(
+            p.attempting(),
+            Intent::Gesture {
+                arm: Arm::Left,
+                gesture: Gesture::WristExtension
+            }
+        );
+    }
+
+    #[test]
+    fn the_pilot_stops_ahead_of_the_target_when_moving() {
+        let (mut p, _) = pilot();
+        p.attempting = Intent::Gesture {
+            arm: Arm::Left,
+            gesture: Gesture::WristFlexion,
+        };
+        let m = mapping();
+        // 5 cm to go at 0.2 m/s: stopping takes ~0.45 s × 0.2 = 9 cm → stop now
+        let near = AxisGoal {
+            rate: 0.2,
+            ..goal(Axis::BaseTranslate, 0.05)
+        };
+        assert_eq!(p.wanted(Mode::ArmDrive, &m, &[near]), Intent::Rest);
+        let far = AxisGoal {
+            rate: 0.2,
+            ..goal(Axis::BaseTranslate, 0.5)
+        };
+        assert!(matches!(
+            p.wanted(Mode::ArmDrive, &m, &[far]),
+            Intent::Gesture { .. }
+        ));
+        // goals within tolerance ask nothing of a resting pilot
+        let (p, _) = pilot();
+        assert_eq!(
+            p.wanted(Mode::ArmDrive, &m, &[goal(Axis::BaseTranslate, 0.01)]),
+            Intent::Rest
+        );
+    }
+
+    #[test]
+    fn mistakes_are_the_arms_other_gestures_and_are_corrected() {
+        let control = SimControl::detached();
+        let mut p = ScriptedPilot::new(
+            control.clone(),
+            PilotConfig {
+                mistake_probability: 1.0,
+                ..PilotConfig::default()
+            },
+        );
+        let goals = [goal(Axis::BaseTranslate, 1.0)];
+        let mut seen = Vec::new();
+        for k in 0..200 {
+            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+            seen.push(control.get(Arm::Left).gesture);
+        }
+        assert!(seen.contains(&Gesture::WristExtension), "the wrong gesture");
+        assert!(
+            seen.windows(2)
+                .any(|w| w[0] == Gesture::WristExtension && w[1] == Gesture::Rest),
+            "corrected through rest"
+        );
+    }
+}
