@@ -13,6 +13,7 @@ pub mod learn;
 pub mod paths;
 pub mod profile;
 pub mod protocol;
+pub mod robot;
 pub mod signal;
 pub mod store;
 pub mod study;
