@@ -16,8 +16,9 @@ pub const ZONE_X_M: (f64, f64) = (0.09, FINGER_END_M + 0.005);
 pub const ZONE_HALF_Z_M: f64 = 0.02;
 /// Fingers close onto an object when the aperture is within this of its grasp width (m).
 pub const CLOSE_MARGIN_M: f64 = 0.004;
-/// An object is let go when the aperture exceeds its grasp width by this much (m).
-pub const RELEASE_MARGIN_M: f64 = 0.01;
+/// An object is let go when the aperture exceeds its grasp width by this much (m), or the
+/// gripper is fully open.
+pub const RELEASE_MARGIN_M: f64 = 0.005;
 /// The curtain's edge has this grasp width (m).
 pub const CURTAIN_GRASP_WIDTH_M: f64 = 0.03;
 /// A held curtain slips out when the gripper moves this far off its rail (m).

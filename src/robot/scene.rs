@@ -11,6 +11,9 @@ use rapier3d::prelude::*;
 use super::home::{self, Kind, ObjectId, ObjectShape, Placement, StaticBox};
 use super::kinematics::{LinkId, LinkPoses};
 
+/// Contact queries look this far (m) beyond touching.
+pub const NEAR_M: f64 = 0.01;
+
 /// Physics step (s): the simulation's fixed 100 Hz.
 pub const DT_S: f64 = 0.01;
 
@@ -47,7 +50,6 @@ pub struct Scene {
     pub(crate) links: Vec<(RigidBodyHandle, ColliderHandle)>,
     pub(crate) objects: Vec<ObjectBody>,
     pub(crate) door: RigidBodyHandle,
-    pub(crate) door_collider: ColliderHandle,
     pub(crate) curtain: RigidBodyHandle,
     pub(crate) curtain_collider: ColliderHandle,
 }
@@ -73,9 +75,6 @@ pub(crate) fn v3(v: Vector3<f64>) -> Vector {
     Vector::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
-pub(crate) fn from_v3(v: Vector) -> Vector3<f64> {
-    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
-}
 
 fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
@@ -244,7 +243,7 @@ impl Scene {
         let door = world.insert_body(
             RigidBodyBuilder::kinematic_position_based().pose(to_pose(&door_pose(door_angle_rad))),
         );
-        let door_collider = world.insert_collider(
+        world.insert_collider(
             ColliderBuilder::cuboid(
                 (home::DOOR_THICKNESS_M / 2.0) as f32,
                 (home::DOOR_WIDTH_M / 2.0) as f32,
@@ -348,7 +347,6 @@ impl Scene {
             links: link_handles,
             objects,
             door,
-            door_collider,
             curtain,
             curtain_collider,
         }
@@ -378,7 +376,8 @@ impl Scene {
         }
     }
 
-    /// Deepest penetration (m, ≥ 0) of a box at a pose into colliders of the kinds `pred` accepts.
+    /// Deepest penetration (m) of a box at a pose into colliders of the kinds `pred` accepts;
+    /// negative values are the gap to the nearest within [`NEAR_M`], `-NEAR_M` if none.
     pub(crate) fn penetration(
         &self,
         pose: &Isometry3<f64>,
@@ -396,8 +395,8 @@ impl Scene {
         pred: impl Fn(&ColliderInfo) -> bool,
     ) -> f64 {
         let qp = self.world.query_pipeline();
-        let mut deepest = 0.0f64;
-        let aabb = shape.compute_aabb(pos);
+        let mut deepest = -NEAR_M;
+        let aabb = shape.compute_aabb(pos).loosened(NEAR_M as f32);
         for (_, co) in qp.intersect_aabb_conservative(aabb) {
             let Some(info) = self.infos.get(co.user_data as usize) else {
                 continue;
@@ -405,7 +404,7 @@ impl Scene {
             if !pred(info) {
                 continue;
             }
-            if let Ok(Some(c)) = query::contact(pos, shape, co.position(), co.shape(), 0.0) {
+            if let Ok(Some(c)) = query::contact(pos, shape, co.position(), co.shape(), NEAR_M as f32) {
                 deepest = deepest.max(-(c.dist as f64));
             }
         }

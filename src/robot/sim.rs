@@ -75,12 +75,27 @@ pub struct HomeState {
     pub face_rub_m: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Deepest penetration per part (m; negative: the gap to the nearest obstacle within
+/// `scene::NEAR_M`).
+#[derive(Clone, Copy, Debug, PartialEq)]
 struct Depths {
     base: f64,
     manip: f64,
     held: f64,
 }
+
+impl Default for Depths {
+    fn default() -> Self {
+        Self {
+            base: -scene::NEAR_M,
+            manip: -scene::NEAR_M,
+            held: -scene::NEAR_M,
+        }
+    }
+}
+
+/// A contact episode ends once the part is this far (m) from every obstacle.
+const SEPARATED_M: f64 = 0.005;
 
 /// The simulated robot and its home.
 pub struct SimRobot {
@@ -96,6 +111,8 @@ pub struct SimRobot {
     user_contacts: u32,
     base_blocked: bool,
     arm_blocked: bool,
+    base_episode: bool,
+    arm_episode: bool,
     touching_user: bool,
     in_switch_zone: bool,
     home: HomeState,
@@ -105,7 +122,7 @@ pub struct SimRobot {
     face_prev: Option<Vector3<f64>>,
 }
 
-const EPS_M: f64 = 1e-4;
+const SKIN_M: f64 = 1e-3;
 
 fn approach(v: f64, target: f64, dv: f64) -> f64 {
     if v < target {
@@ -242,6 +259,8 @@ impl SimRobot {
             user_contacts: 0,
             base_blocked: false,
             arm_blocked: false,
+            base_episode: false,
+            arm_episode: false,
             touching_user: false,
             in_switch_zone: false,
             home: HomeState {
@@ -338,8 +357,10 @@ impl SimRobot {
         d
     }
 
+    /// Motion is refused when it takes a link deeper than it was, beyond a 1 mm skin: creeping
+    /// in by tiny steps cannot add up, and sliding at constant depth stays possible.
     fn deeper(new: f64, old: f64) -> bool {
-        new > old + EPS_M
+        new > old.max(SKIN_M)
     }
 
     fn step(&mut self) {
@@ -510,11 +531,19 @@ impl SimRobot {
                 self.depths = d;
             }
         }
-        if (base_hit || base_blocked && !arm_hit) && !self.base_blocked {
+        // One collision per contact episode: it starts when motion is refused and ends when
+        // the part has come clear again.
+        if base_hit && !self.base_episode {
             self.collisions += 1;
+            self.base_episode = true;
+        } else if !base_hit && self.depths.base < -SEPARATED_M {
+            self.base_episode = false;
         }
-        if arm_hit && !self.arm_blocked {
+        if arm_hit && !self.arm_episode {
             self.collisions += 1;
+            self.arm_episode = true;
+        } else if !arm_hit && self.depths.manip < -SEPARATED_M {
+            self.arm_episode = false;
         }
         self.base_blocked = base_blocked;
         self.arm_blocked = arm_blocked || (base_blocked && arm_hit);
@@ -532,7 +561,7 @@ impl SimRobot {
     fn update_grasp(&mut self) {
         let aperture = self.joints.gripper_m;
         match self.held {
-            Some(h) if aperture > h.grasp_width_m() + grasp::RELEASE_MARGIN_M => self.release(),
+            Some(h) if aperture >= (h.grasp_width_m() + grasp::RELEASE_MARGIN_M).min(0.0895) => self.release(),
             Some(Held::Curtain) => {
                 let p = self.poses.grasp_centre();
                 let off = ((p.x - home::CURTAIN_RAIL_X_M).powi(2)
@@ -581,7 +610,7 @@ impl SimRobot {
             b.set_angvel(Vector::ZERO, true);
         }
         self.held = None;
-        self.depths.held = 0.0;
+        self.depths.held = -scene::NEAR_M;
     }
 
     /// The door turns away from any robot link (or held object) that presses into it.
