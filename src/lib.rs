@@ -10,6 +10,7 @@ pub mod config_file;
 pub mod control;
 pub mod gesture;
 pub mod learn;
+pub mod live;
 pub mod paths;
 pub mod profile;
 pub mod protocol;

@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod collect;
 mod day;
+mod live;
 mod logging;
 mod model;
 mod motion_test;
@@ -60,6 +61,9 @@ pub enum Command {
     /// Motion Test: cue every gesture with the live decoder running; selection and completion
     /// time, completion rate and real-time accuracy per gesture, stored for the day.
     MotionTest(motion_test::MotionTestArgs),
+    /// Live gesture control of the simulated robot for one task trial (headless: a scripted
+    /// pilot); prints and stores the trial (time, completion, mode switches, collisions).
+    Live(live::LiveArgs),
     /// Write a user's records as CSV and JSON.
     Export(user::ExportArgs),
     /// Show a user's study days, or set a day's phase and notes.
@@ -157,6 +161,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::User(c)) => user::run(&c, paths),
         Some(Command::Collect(a)) => collect::run(&a, paths),
         Some(Command::MotionTest(a)) => motion_test::run(&a, paths),
+        Some(Command::Live(a)) => live::run(&a, paths),
         Some(Command::Export(a)) => user::export(&a, paths),
         Some(Command::Day(a)) => day::day(&a, paths),
         Some(Command::Recalibrate(a)) => day::recalibrate(&a, paths),

@@ -27,7 +27,7 @@ use crate::gesture::Gesture;
 use crate::signal::Arm;
 
 use super::decoder::ArmDecision;
-use super::modes::{Axis, Mode, ModeMapping, Motion};
+use super::modes::{Mode, ModeMapping, Motion};
 use super::stability::StabilityParams;
 
 /// What the clinician (or the voice stand-in) can do.
@@ -374,14 +374,14 @@ impl Controller {
 
     /// The current mode's motions for these gestures; opposite motions on one axis cancel.
     fn motions(&self, gesture: &impl Fn(Arm) -> Gesture) -> Vec<(Arm, Motion)> {
-        let mut by_axis: BTreeMap<Axis, Vec<(Arm, Motion)>> = BTreeMap::new();
+        let mut by_axis: [Vec<(Arm, Motion)>; 8] = Default::default();
         for &arm in &self.arms {
             if let Some(m) = self.mapping.motion(self.mode, arm, gesture(arm)) {
-                by_axis.entry(m.axis().0).or_default().push((arm, m));
+                by_axis[m.axis().0.index()].push((arm, m));
             }
         }
         by_axis
-            .into_values()
+            .into_iter()
             .filter_map(|v| {
                 let first = *v.first()?;
                 v.iter().all(|(_, m)| *m == first.1).then_some(first)

@@ -5,6 +5,7 @@
 pub mod controller;
 pub mod decoder;
 pub mod modes;
+pub mod speeds;
 pub mod stability;
 
 pub use controller::{
@@ -12,5 +13,6 @@ pub use controller::{
     SwitchSource, SwitchStats,
 };
 pub use decoder::{ArmDecision, ArmDecoder, Decoder, DecoderError};
-pub use modes::{Axis, Binding, Mode, ModeMapping, Motion};
+pub use modes::{Binding, Mode, ModeMapping, Motion};
+pub use speeds::MotionSpeeds;
 pub use stability::{StabilityError, StabilityFilter, StabilityParams};

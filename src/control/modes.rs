@@ -8,6 +8,7 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use crate::gesture::Gesture;
+use crate::robot::Dof;
 use crate::signal::Arm;
 
 /// A control mode.
@@ -69,20 +70,6 @@ pub enum Motion {
     WristRollRight,
 }
 
-/// A degree of freedom of the robot that motions drive.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Axis {
-    BaseTranslate,
-    BaseRotate,
-    Lift,
-    Arm,
-    Gripper,
-    WristYaw,
-    WristPitch,
-    WristRoll,
-}
-
 impl Motion {
     /// Every motion, in declaration order.
     pub const ALL: [Motion; 16] = [
@@ -104,31 +91,31 @@ impl Motion {
         Motion::WristRollRight,
     ];
 
-    /// The axis this motion drives and its direction (+1 or −1). Positive is forward, left
-    /// (counter-clockwise seen from above), up, out, open; matching Stretch's joint signs.
-    pub fn axis(self) -> (Axis, f64) {
+    /// The degree of freedom this motion drives and its direction (+1 or −1). Positive is
+    /// forward, left (counter-clockwise seen from above), up, out, open; Stretch's joint signs.
+    pub fn axis(self) -> (Dof, f64) {
         match self {
-            Motion::BaseForward => (Axis::BaseTranslate, 1.0),
-            Motion::BaseBackward => (Axis::BaseTranslate, -1.0),
-            Motion::BaseRotateLeft => (Axis::BaseRotate, 1.0),
-            Motion::BaseRotateRight => (Axis::BaseRotate, -1.0),
-            Motion::LiftUp => (Axis::Lift, 1.0),
-            Motion::LiftDown => (Axis::Lift, -1.0),
-            Motion::ArmExtend => (Axis::Arm, 1.0),
-            Motion::ArmRetract => (Axis::Arm, -1.0),
-            Motion::GripperOpen => (Axis::Gripper, 1.0),
-            Motion::GripperClose => (Axis::Gripper, -1.0),
-            Motion::WristYawLeft => (Axis::WristYaw, 1.0),
-            Motion::WristYawRight => (Axis::WristYaw, -1.0),
-            Motion::WristPitchUp => (Axis::WristPitch, 1.0),
-            Motion::WristPitchDown => (Axis::WristPitch, -1.0),
-            Motion::WristRollLeft => (Axis::WristRoll, 1.0),
-            Motion::WristRollRight => (Axis::WristRoll, -1.0),
+            Motion::BaseForward => (Dof::BaseLinear, 1.0),
+            Motion::BaseBackward => (Dof::BaseLinear, -1.0),
+            Motion::BaseRotateLeft => (Dof::BaseAngular, 1.0),
+            Motion::BaseRotateRight => (Dof::BaseAngular, -1.0),
+            Motion::LiftUp => (Dof::Lift, 1.0),
+            Motion::LiftDown => (Dof::Lift, -1.0),
+            Motion::ArmExtend => (Dof::Arm, 1.0),
+            Motion::ArmRetract => (Dof::Arm, -1.0),
+            Motion::GripperOpen => (Dof::Gripper, 1.0),
+            Motion::GripperClose => (Dof::Gripper, -1.0),
+            Motion::WristYawLeft => (Dof::WristYaw, 1.0),
+            Motion::WristYawRight => (Dof::WristYaw, -1.0),
+            Motion::WristPitchUp => (Dof::WristPitch, 1.0),
+            Motion::WristPitchDown => (Dof::WristPitch, -1.0),
+            Motion::WristRollLeft => (Dof::WristRoll, 1.0),
+            Motion::WristRollRight => (Dof::WristRoll, -1.0),
         }
     }
 
     /// The motion that drives `axis` in direction `sign` (> 0 positive).
-    pub fn along(axis: Axis, sign: f64) -> Motion {
+    pub fn along(axis: Dof, sign: f64) -> Motion {
         let positive = sign > 0.0;
         Motion::ALL
             .into_iter()

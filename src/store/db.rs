@@ -32,6 +32,7 @@ pub(super) struct Inner {
     pub vocab_decisions: sled::Tree,
     pub models: sled::Tree,
     pub motion_tests: sled::Tree,
+    pub task_trials: sled::Tree,
     /// Serialises writes that read before they write (next ids, duplicate checks). Other
     /// processes are kept out by sled's file lock, so an in-process lock is enough.
     write_lock: Mutex<()>,
@@ -122,6 +123,7 @@ impl Store {
             vocab_decisions: open(tree::VOCAB_DECISIONS)?,
             models: open(tree::MODELS)?,
             motion_tests: open(tree::MOTION_TESTS)?,
+            task_trials: open(tree::TASK_TRIALS)?,
             write_lock: Mutex::new(()),
             db,
             path,

@@ -2,8 +2,8 @@
 //!
 //! One sled database (a folder, `myoteleop.db` in the data directory) holds users, study days,
 //! collection sessions with their trials and kept heatmap windows, recalibration events, donning
-//! checks, vocabulary decisions, trained models and Motion Test results; later issues add task trials and
-//! questionnaires to trees reserved for them now. Raw recordings (`.rhd`) stay outside, in
+//! checks, vocabulary decisions, trained models, Motion Test results and robot task trials; a later issue
+//! adds questionnaires to a tree reserved for them now. Raw recordings (`.rhd`) stay outside, in
 //! the data directory's `recordings/`; sessions refer to them by relative path.
 //!
 //! Guarantees the rest of the program builds on:
@@ -27,6 +27,7 @@ mod motion_tests;
 pub mod records;
 pub mod schema;
 mod sessions;
+mod task_trials;
 mod users;
 mod vocab;
 
@@ -40,4 +41,5 @@ pub use records::{
     RecalibrationReason, SessionId, SessionKind, SessionStatus, Trial, User, validate_user_id,
 };
 pub use schema::SCHEMA_VERSION;
+pub use task_trials::{ModeChangeLog, Pilot, StopLog, TaskTrialRecord};
 pub use vocab::{ScreeningWindows, VocabDecision};

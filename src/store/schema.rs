@@ -24,7 +24,7 @@
 //! | `vocab_decisions` | user `\0` date `\0` seq u32 BE | postcard `VocabDecision` (arm, candidates, cosine-similarity matrix, average heatmaps, automatic and chosen sets, override reason, source sessions) |
 //! | `models` | user `\0` arm (`left`/`right`) `\0` ModelId u64 BE | u32 BE n, postcard `ModelRecord` (n bytes: classes, normalisation, scope, day, metrics), then the safetensors weights |
 //! | `motion_tests` | user `\0` date `\0` seq u32 BE | postcard `MotionTestRecord` (per arm and gesture: selection / completion time, completed, real-time accuracy; totals; classifier, stability parameters, timeout) |
-//! | `task_trials` *(reserved)* | user `\0` date `\0` seq u32 BE | robot task trial |
+//! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop) |
 //! | `questionnaires` *(reserved)* | user `\0` date `\0` seq u32 BE | SUS / NASA-TLX answers |
 //!
 //! Reserved trees are created empty at v1 (with their `meta` entry) so later issues add
@@ -183,8 +183,8 @@ pub const TREES: &[TreeSpec] = &[
     spec(
         tree::TASK_TRIALS,
         "user \\0 YYYY-MM-DD \\0 seq u32be",
-        "task trial",
-        true,
+        "postcard TaskTrialRecord",
+        false,
     ),
     spec(
         tree::QUESTIONNAIRES,

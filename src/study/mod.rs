@@ -5,7 +5,9 @@
 pub mod cue_follower;
 pub mod motion_follower;
 pub mod pilot;
+pub mod task_pilot;
 
 pub use cue_follower::{CueFollower, FollowerConfig};
 pub use motion_follower::MotionFollower;
 pub use pilot::{AxisGoal, Intent, PilotConfig, ScriptedPilot};
+pub use task_pilot::TaskPilot;

@@ -4,10 +4,10 @@
 //! controller, so decoding errors, the vote's delay and mode switching cost what they cost.
 //!
 //! Behaviour, modelled on how people teleoperate with few inputs:
-//! - One axis at a time, in the order the task's goals give (e.g. turn towards the target,
-//!   drive, turn to the final heading, then lift, arm, wrist, gripper).
-//! - The gesture for the needed motion comes from the current mode's bindings; if the mode has
-//!   none, the pilot holds wrist extension on both hands (the mode chord) until the mode changes.
+//! - One axis at a time, in the order the task's goals give; what the current mode can do comes
+//!   first (people finish a mode's work before switching), the gesture from its bindings.
+//! - When nothing left can be done in the current mode, the pilot holds wrist extension on both
+//!   hands (the mode chord) until the mode changes — or gives up after 1.5 s and retries.
 //! - Every change of intent takes a reaction time (log-normal, median 0.35 s, σ_ln 0.3, as the
 //!   cue follower) and passes through Rest (a person relaxes before attempting another gesture).
 //! - It stops early, anticipating its own reaction and the decoder's delay: it relaxes when the
@@ -19,7 +19,8 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, LogNormal, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::control::{Axis, Mode, ModeMapping, Motion};
+use crate::control::{Mode, ModeMapping, Motion};
+use crate::robot::Dof;
 use crate::gesture::Gesture;
 use crate::signal::Arm;
 use crate::signal::sim::{ArmCommand, SimControl};
@@ -28,7 +29,7 @@ use crate::signal::sim::{ArmCommand, SimControl};
 /// (m or rad), with the rate it is changing at now.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AxisGoal {
-    pub axis: Axis,
+    pub axis: Dof,
     pub error: f64,
     pub tolerance: f64,
     /// d(current)/dt, same units per second.
@@ -71,7 +72,7 @@ impl Default for PilotConfig {
             effort_pct: 25.0,
             effort_sd_frac: 0.12,
             mistake_probability: 0.05,
-            anticipation_s: 0.45,
+            anticipation_s: 0.7,
             seed: 1,
         }
     }
@@ -89,9 +90,20 @@ pub struct ScriptedPilot {
     pending: Option<(f64, Intent)>,
     /// A wrong attempt, corrected at this time.
     mistake_until_s: Option<f64>,
-    /// Mode when the chord started: the chord is held until the mode differs.
-    chord_from: Option<Mode>,
+    /// Mode when the chord started, and when: the chord is held until the mode differs, or
+    /// given up after [`CHORD_GIVE_UP_S`] (the switch did not register: release and retry).
+    chord_from: Option<(Mode, f64)>,
+    /// When the sleeves last went to rest.
+    rest_since_s: f64,
+    now_s: f64,
 }
+
+/// How long the pilot holds the mode chord without seeing the mode change before releasing.
+pub const CHORD_GIVE_UP_S: f64 = 1.5;
+
+/// Shortest rest between two attempts, s: long enough for the decoder's vote to release
+/// (6 of 11 strides ≈ 0.25 s), so the next attempt starts from a decoded Rest.
+pub const MIN_REST_S: f64 = 0.4;
 
 impl ScriptedPilot {
     pub fn new(control: SimControl, config: PilotConfig) -> ScriptedPilot {
@@ -104,6 +116,8 @@ impl ScriptedPilot {
             pending: None,
             mistake_until_s: None,
             chord_from: None,
+            rest_since_s: 0.0,
+            now_s: 0.0,
         }
     }
 
@@ -128,42 +142,46 @@ impl ScriptedPilot {
 
     /// What the pilot wants now, given the goals, the mode it sees and the bindings.
     pub fn wanted(&self, mode: Mode, mapping: &ModeMapping, goals: &[AxisGoal]) -> Intent {
-        if let Some(from) = self.chord_from
-            && from == mode
-        {
-            return Intent::ModeChord;
+        match self.chord_from {
+            Some((from, _)) if from == mode => return Intent::ModeChord,
+            // the mode changed: release the chord before anything else (the controller
+            // switches again only after a release)
+            None if self.attempting == Intent::ModeChord => return Intent::Rest,
+            _ => {}
         }
         let moving = match self.attempting {
             Intent::Gesture { arm, gesture } => mapping.motion(mode, arm, gesture),
             _ => None,
         };
-        for g in goals {
-            let motion = Motion::along(g.axis, g.error);
-            let current = moving == Some(motion);
-            // keep going until the anticipated stop; start only outside the tolerance
-            let remaining = g.error.abs()
-                - if current {
-                    g.rate.abs() * self.config.anticipation_s
+        // what still needs doing, in the goals' order
+        let active: Vec<Motion> = goals
+            .iter()
+            .filter_map(|g| {
+                let motion = Motion::along(g.axis, g.error);
+                let current = moving == Some(motion);
+                // keep going until the anticipated stop; start only outside the tolerance
+                let on = if current {
+                    g.error.abs() - g.rate.abs() * self.config.anticipation_s > 0.3 * g.tolerance
                 } else {
-                    0.0
+                    g.error.abs() > g.tolerance
                 };
-            let active = if current {
-                remaining > 0.3 * g.tolerance
-            } else {
-                g.error.abs() > g.tolerance
-            };
-            if !active {
-                continue;
-            }
+                on.then_some(motion)
+            })
+            .collect();
+        // a person finishes what the current mode can do before switching
+        for &motion in &active {
             if let Some(b) = mapping.of_mode(mode).find(|b| b.motion == motion) {
                 return Intent::Gesture {
                     arm: b.arm,
                     gesture: b.gesture,
                 };
             }
-            if mapping.bindings_for(motion).next().is_some() {
-                return Intent::ModeChord;
-            }
+        }
+        if active
+            .iter()
+            .any(|&m| mapping.bindings_for(m).next().is_some())
+        {
+            return Intent::ModeChord;
         }
         Intent::Rest
     }
@@ -171,7 +189,11 @@ impl ScriptedPilot {
     /// Called every stride with the session time, the mode shown on screen, the bindings and
     /// the task's goals in priority order.
     pub fn update(&mut self, now_s: f64, mode: Mode, mapping: &ModeMapping, goals: &[AxisGoal]) {
-        if self.chord_from.is_some_and(|m| m != mode) {
+        self.now_s = now_s;
+        if self
+            .chord_from
+            .is_some_and(|(m, since)| m != mode || now_s - since > CHORD_GIVE_UP_S)
+        {
             self.chord_from = None;
         }
         if let Some(until) = self.mistake_until_s
@@ -199,7 +221,7 @@ impl ScriptedPilot {
             self.pending = Some((now_s + r, Intent::Rest));
         } else {
             let r = self.reaction_s();
-            self.pending = Some((now_s + r, wanted));
+            self.pending = Some(((now_s + r).max(self.rest_since_s + MIN_REST_S), wanted));
         }
     }
 
@@ -226,7 +248,7 @@ impl ScriptedPilot {
                 self.apply(intent);
             }
             Intent::ModeChord => {
-                self.chord_from = Some(mode);
+                self.chord_from = Some((mode, now_s));
                 self.apply(intent);
             }
             _ => self.apply(intent),
@@ -235,6 +257,9 @@ impl ScriptedPilot {
 
     fn apply(&mut self, intent: Intent) {
         self.attempting = intent;
+        if intent == Intent::Rest {
+            self.rest_since_s = self.now_s;
+        }
         match intent {
             Intent::Rest => self.control.set_both(ArmCommand::REST),
             Intent::Gesture { arm, gesture } => {
@@ -306,7 +331,7 @@ mod tests {
         }
     }
 
-    fn goal(axis: Axis, error: f64) -> AxisGoal {
+    fn goal(axis: Dof, error: f64) -> AxisGoal {
         AxisGoal {
             axis,
             error,
@@ -330,7 +355,7 @@ mod tests {
     #[test]
     fn the_pilot_attempts_the_bound_gesture_after_a_reaction_time() {
         let (mut p, control) = pilot();
-        let goals = [goal(Axis::BaseTranslate, 1.0)];
+        let goals = [goal(Dof::BaseLinear, 1.0)];
         p.update(0.0, Mode::ArmDrive, &mapping(), &goals);
         assert_eq!(
             control.get(Arm::Left).gesture,
@@ -349,7 +374,7 @@ mod tests {
     #[test]
     fn an_unbound_motion_makes_the_pilot_hold_the_chord_until_the_mode_changes() {
         let (mut p, control) = pilot();
-        let goals = [goal(Axis::Lift, 0.3)];
+        let goals = [goal(Dof::Lift, 0.3)];
         for k in 0..50 {
             p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
         }
@@ -379,12 +404,12 @@ mod tests {
         // 5 cm to go at 0.2 m/s: stopping takes ~0.45 s × 0.2 = 9 cm → stop now
         let near = AxisGoal {
             rate: 0.2,
-            ..goal(Axis::BaseTranslate, 0.05)
+            ..goal(Dof::BaseLinear, 0.05)
         };
         assert_eq!(p.wanted(Mode::ArmDrive, &m, &[near]), Intent::Rest);
         let far = AxisGoal {
             rate: 0.2,
-            ..goal(Axis::BaseTranslate, 0.5)
+            ..goal(Dof::BaseLinear, 0.5)
         };
         assert!(matches!(
             p.wanted(Mode::ArmDrive, &m, &[far]),
@@ -393,7 +418,7 @@ mod tests {
         // goals within tolerance ask nothing of a resting pilot
         let (p, _) = pilot();
         assert_eq!(
-            p.wanted(Mode::ArmDrive, &m, &[goal(Axis::BaseTranslate, 0.01)]),
+            p.wanted(Mode::ArmDrive, &m, &[goal(Dof::BaseLinear, 0.01)]),
             Intent::Rest
         );
     }
@@ -408,7 +433,7 @@ mod tests {
                 ..PilotConfig::default()
             },
         );
-        let goals = [goal(Axis::BaseTranslate, 1.0)];
+        let goals = [goal(Dof::BaseLinear, 1.0)];
         let mut seen = Vec::new();
         for k in 0..200 {
             p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);

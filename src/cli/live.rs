@@ -1,0 +1,191 @@
+//! `myoteleop live`: one robot task trial with live gesture control. Headless, a scripted pilot
+//! (the simulated participant, who knows the task's plan) attempts gestures; simulated EMG goes
+//! through the real pipeline, the user's active CNNs, the decoder and the controller to the
+//! simulated Stretch. Prints the task trial and stores it.
+
+use std::sync::Arc;
+use std::sync::mpsc;
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use serde::Serialize;
+
+use super::args::OutputFormat;
+
+use crate::clock::ManualClock;
+use crate::control::MotionSpeeds;
+use crate::learn::{ClassifierChoice, build_classifiers};
+use crate::live::{LiveRunner, LiveSetup, LiveUpdate, TimeBase};
+use crate::paths::DataPaths;
+use crate::robot::tasks::{Task, TaskId};
+use crate::signal::acquisition::AcquisitionConfig;
+use crate::store::{Store, TaskTrialRecord};
+use crate::study::PilotConfig;
+
+/// Who drives the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PilotArg {
+    /// The simulated participant following the task's plan.
+    Scripted,
+}
+
+/// Options of `live`.
+#[derive(Debug, Clone, Args)]
+pub struct LiveArgs {
+    /// The user in control.
+    #[arg(long)]
+    pub user: String,
+    /// Task id (kebab case), e.g. `drink-from-cup`, `turn-off-light`; `--task list` lists them.
+    #[arg(long)]
+    pub task: String,
+    /// Run without the terminal UI, as fast as the machine allows (session time is the
+    /// stream's sample clock).
+    #[arg(long)]
+    pub headless: bool,
+    /// Who drives the robot.
+    #[arg(long, value_enum, default_value_t = PilotArg::Scripted)]
+    pub pilot: PilotArg,
+    /// Day whose models decode (default today), YYYY-MM-DD.
+    #[arg(long)]
+    pub day: Option<chrono::NaiveDate>,
+    /// Seed of the simulated participant and sleeves (the collection's, for the same donning),
+    /// and of the task's object placement.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Give up after this long, seconds of session time.
+    #[arg(long, default_value_t = 300.0)]
+    pub time_limit_s: f64,
+    /// Classifier per arm: `cnn` (the active models) or `centroid` (a baseline).
+    #[arg(long, default_value = "cnn", value_parser = parse_choice)]
+    pub classifier: ClassifierChoice,
+    /// Output: a summary for people or the trial as JSON.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
+    /// Mains frequency to notch.
+    #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
+    pub mains: f64,
+}
+
+fn parse_choice(s: &str) -> Result<ClassifierChoice, String> {
+    s.parse()
+}
+
+/// The task trial as the issue asks it printed.
+#[derive(Debug, Serialize)]
+struct TrialSummary<'a> {
+    task: &'a str,
+    completed: bool,
+    time_s: f64,
+    mode_switches: u32,
+    switching_time_s: f64,
+    collisions: u32,
+    commands: usize,
+    ended_by: Option<&'a str>,
+}
+
+fn task_list() -> String {
+    TaskId::ALL
+        .iter()
+        .map(|t| format!("  {:<22} {}\n", t.name(), t.criterion()))
+        .collect()
+}
+
+pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
+    if a.task == "list" {
+        print!("{}", task_list());
+        return Ok(());
+    }
+    let task_id = TaskId::parse(&a.task)?;
+    if !a.headless {
+        bail!(
+            "the live screen is in the TUI (`myoteleop tui`, then `l` on the user's dashboard); \
+             run this command with --headless for a scripted trial"
+        );
+    }
+    if !(a.time_limit_s.is_finite() && a.time_limit_s > 0.0 && a.time_limit_s <= 3600.0) {
+        bail!(
+            "invalid --time-limit-s {}: must be more than 0 and at most 3600",
+            a.time_limit_s
+        );
+    }
+    let store = Store::open(&paths.db)?;
+    let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
+    let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
+    let (source, control) = super::collect::day_sleeves(a.seed, date, a.mains)?;
+    let (tx, rx) = mpsc::channel();
+    let runner = LiveRunner::start(
+        LiveSetup {
+            store,
+            user: a.user.clone(),
+            date,
+            source,
+            pilot: Some((
+                control,
+                PilotConfig {
+                    seed: a.seed,
+                    ..PilotConfig::default()
+                },
+            )),
+            clock: Arc::new(ManualClock::new()),
+            time: TimeBase::Lockstep,
+            acquisition: AcquisitionConfig {
+                mains_hz: Some(a.mains),
+                drop_backlog: false,
+                ..AcquisitionConfig::default()
+            },
+            classifiers,
+            task: Task::new(task_id, a.seed),
+            time_limit_s: a.time_limit_s,
+            speeds: MotionSpeeds::default(),
+            snapshot_hz: 0.0,
+            cameras: None,
+        },
+        move |u| match u {
+            LiveUpdate::Ended(_) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+            _ => true,
+        },
+    )?;
+    let mut outcome: anyhow::Result<Box<TaskTrialRecord>> =
+        Err(anyhow::anyhow!("the live session ended without a trial"));
+    for u in rx.iter() {
+        match u {
+            LiveUpdate::Ended(r) => outcome = Ok(r),
+            LiveUpdate::Failed(e) => outcome = Err(anyhow::anyhow!(e)),
+            _ => {}
+        }
+    }
+    runner.join();
+    let r = outcome.context("the live session stopped")?;
+    let summary = TrialSummary {
+        task: &r.task,
+        completed: r.completed,
+        time_s: r.time_s,
+        mode_switches: r.mode_switches,
+        switching_time_s: r.switching_time_s,
+        collisions: r.collisions,
+        commands: r.commands.len(),
+        ended_by: r.ended_by.as_deref(),
+    };
+    match a.format {
+        OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
+        OutputFormat::Table => println!(
+            "{}: {} in {:.1} s, {} mode switches ({:.1} s switching), {} collisions, {} commands{}",
+            r.task,
+            if r.completed {
+                "completed"
+            } else {
+                "not completed"
+            },
+            r.time_s,
+            r.mode_switches,
+            r.switching_time_s,
+            r.collisions,
+            r.commands.len(),
+            r.ended_by
+                .as_deref()
+                .map(|e| format!(" (ended: {e})"))
+                .unwrap_or_default()
+        ),
+    }
+    Ok(())
+}

@@ -1,0 +1,534 @@
+//! The live session runner: starts the acquisition, decoder and control threads (module docs of
+//! [`crate::live`]), runs one task trial and stores it.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, SyncSender};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use chrono::NaiveDate;
+
+use crate::clock::Clock;
+use crate::control::{
+    ArmDecision, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
+};
+use crate::learn::classifier_choice::BuiltClassifiers;
+use crate::robot::tasks::Task;
+use crate::robot::{CameraId, Robot, SimRobot, drawing};
+use crate::signal::acquisition::{
+    Acquisition, AcquisitionConfig, AcquisitionEvent, queue_capacity,
+};
+use crate::signal::sim::SimControl;
+use crate::signal::window::WindowSpec;
+use crate::signal::{Arm, SignalSource};
+use crate::store::{ModeChangeLog, Pilot, StopLog, Store, TaskTrialRecord, User};
+use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
+
+use super::snapshot::{ArmView, LiveSnapshot, TaskView};
+
+/// How session time runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeBase {
+    /// By the injected clock (the TUI): the watchdog sees a stalled stream.
+    Paced,
+    /// By the stream's samples, as fast as the machine allows (headless; deterministic).
+    Lockstep,
+}
+
+/// Everything a live session needs.
+pub struct LiveSetup {
+    pub store: Store,
+    pub user: String,
+    pub date: NaiveDate,
+    pub source: Box<dyn SignalSource>,
+    /// With simulated sleeves: the scripted pilot attempts gestures to do the task.
+    pub pilot: Option<(SimControl, PilotConfig)>,
+    pub clock: Arc<dyn Clock>,
+    pub time: TimeBase,
+    pub acquisition: AcquisitionConfig,
+    pub classifiers: BuiltClassifiers,
+    pub task: Task,
+    pub time_limit_s: f64,
+    pub speeds: MotionSpeeds,
+    /// Snapshots per second of session time for a screen (0: none).
+    pub snapshot_hz: f64,
+    /// Render the head and wrist cameras into snapshots, at this size (cells).
+    pub cameras: Option<(usize, usize)>,
+}
+
+/// What the clinician can do during a session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LiveCommand {
+    Operator(Operator),
+    /// End the trial now (not completed) and store it.
+    EndTrial,
+}
+
+/// What the runner reports.
+#[derive(Debug, Clone)]
+pub enum LiveUpdate {
+    Started {
+        task: String,
+        classifier: BTreeMap<Arm, String>,
+    },
+    Snapshot(Box<LiveSnapshot>),
+    Control(ControlOutput),
+    /// The trial ended and is stored.
+    Ended(Box<TaskTrialRecord>),
+    Failed(String),
+}
+
+/// Why a session cannot start.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    #[error("no user '{0}' in the database; create one with `myoteleop user create`")]
+    NoUser(String),
+    #[error("{0}")]
+    Precondition(String),
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    #[error(transparent)]
+    Signal(#[from] crate::signal::SignalError),
+    #[error(transparent)]
+    Decoder(#[from] crate::control::DecoderError),
+    #[error(transparent)]
+    Controller(#[from] crate::control::ControllerError),
+    #[error(transparent)]
+    Robot(#[from] crate::robot::RobotError),
+}
+
+/// A running session.
+pub struct LiveRunner {
+    commands: Sender<LiveCommand>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl LiveRunner {
+    /// Checks the setup and starts the threads.
+    pub fn start(
+        setup: LiveSetup,
+        sink: impl FnMut(LiveUpdate) -> bool + Send + 'static,
+    ) -> Result<LiveRunner, LiveError> {
+        let prepared = prepare(setup)?;
+        let (tx, rx) = mpsc::channel();
+        let handle = std::thread::Builder::new()
+            .name("control".into())
+            .spawn(move || run(prepared, rx, sink))
+            .map_err(|e| LiveError::Precondition(format!("cannot start the control thread: {e}")))?;
+        Ok(LiveRunner {
+            commands: tx,
+            handle: Some(handle),
+        })
+    }
+
+    /// Sends a command; ignored once the session has ended.
+    pub fn send(&self, c: LiveCommand) {
+        let _ = self.commands.send(c);
+    }
+
+    /// Waits for the session to end.
+    pub fn join(mut self) {
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for LiveRunner {
+    fn drop(&mut self) {
+        if let Some(h) = self.handle.take() {
+            let _ = self.commands.send(LiveCommand::EndTrial);
+            let _ = h.join();
+        }
+    }
+}
+
+struct Prepared {
+    setup: LiveSetup,
+    user: User,
+    /// Moved into the decoder thread when the session starts.
+    decoder: Option<Decoder>,
+    controller: Controller,
+    robot: SimRobot,
+    description: BTreeMap<Arm, String>,
+}
+
+fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
+    let user = setup
+        .store
+        .user(&setup.user)?
+        .ok_or_else(|| LiveError::NoUser(setup.user.clone()))?;
+    let info = setup.source.info().clone();
+    if info.n_channels != 256 {
+        return Err(LiveError::Precondition(format!(
+            "source {} has {} channels; live control needs both sleeves (256)",
+            info.label, info.n_channels
+        )));
+    }
+    if !(setup.time_limit_s.is_finite() && setup.time_limit_s > 0.0) {
+        return Err(LiveError::Precondition(format!(
+            "time limit {} s must be a positive number",
+            setup.time_limit_s
+        )));
+    }
+    WindowSpec::for_rate(info.sample_rate_hz)?;
+    let description = std::mem::take(&mut setup.classifiers.description);
+    let decoder = Decoder::new(
+        user.vocabulary.keys().copied(),
+        &mut setup.classifiers.per_arm,
+        &user.stability,
+    )?;
+    let controller = Controller::new(
+        user.mapping.clone(),
+        &user.stability,
+        &user.vocabulary,
+        0.0,
+    )?;
+    let robot = setup.task.start()?;
+    Ok(Prepared {
+        setup,
+        user,
+        decoder: Some(decoder),
+        controller,
+        robot,
+        description,
+    })
+}
+
+/// One stride from the decoder thread.
+struct Stride {
+    /// Stream time at the window's end, ms.
+    t_ms: f64,
+    decisions: Vec<ArmDecision>,
+    decode_us: f64,
+}
+
+enum DecoderMsg {
+    Stride(Stride),
+    Ended(String),
+}
+
+/// The decoder thread: windows in, one decision per arm per stride out.
+fn spawn_decoder(
+    mut decoder: Decoder,
+    windows: Receiver<AcquisitionEvent>,
+    out: SyncSender<DecoderMsg>,
+    fs: f64,
+    window_ms: f64,
+) -> std::io::Result<JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name("decoder".into())
+        .spawn(move || {
+            for ev in windows.iter() {
+                let msg = match ev {
+                    AcquisitionEvent::Window(f) => {
+                        let t0 = Instant::now();
+                        let decisions = decoder.decide(&f.window.rms_uv);
+                        DecoderMsg::Stride(Stride {
+                            t_ms: f.window.start_sample as f64 * 1000.0 / fs + window_ms,
+                            decisions,
+                            decode_us: t0.elapsed().as_secs_f64() * 1e6,
+                        })
+                    }
+                    AcquisitionEvent::Ended(_) => DecoderMsg::Ended("the stream ended".into()),
+                    AcquisitionEvent::Failed(r) => DecoderMsg::Ended(format!("the stream failed: {r}")),
+                    _ => continue,
+                };
+                let end = matches!(msg, DecoderMsg::Ended(_));
+                if out.send(msg).is_err() || end {
+                    return;
+                }
+            }
+        })
+}
+
+fn now_utc() -> String {
+    chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true)
+}
+
+/// The trial being recorded.
+struct Trial {
+    record: TaskTrialRecord,
+}
+
+impl Trial {
+    fn log(&mut self, o: &ControlOutput) {
+        match o {
+            ControlOutput::Command(c) => self.record.commands.push(c.clone()),
+            ControlOutput::Stop { at_ms, reason } => self.record.stops.push(StopLog {
+                at_ms: *at_ms,
+                reason: *reason,
+            }),
+            ControlOutput::ModeChanged {
+                at_ms,
+                from,
+                to,
+                by,
+            } => self.record.mode_changes.push(ModeChangeLog {
+                at_ms: *at_ms,
+                from: *from,
+                to: *to,
+                by: *by,
+            }),
+        }
+    }
+}
+
+fn run(p: Prepared, commands: Receiver<LiveCommand>, mut sink: impl FnMut(LiveUpdate) -> bool) {
+    let user = p.user.id.clone();
+    if let Err(e) = run_inner(p, &commands, &mut sink) {
+        tracing::error!(error = %e, user = %user, "live session failed");
+        sink(LiveUpdate::Failed(e));
+    }
+}
+
+fn run_inner(
+    mut p: Prepared,
+    commands: &Receiver<LiveCommand>,
+    sink: &mut impl FnMut(LiveUpdate) -> bool,
+) -> Result<(), String> {
+    let info = p.setup.source.info().clone();
+    let fs = info.sample_rate_hz;
+    let spec = WindowSpec::for_rate(fs).map_err(|e| e.to_string())?;
+    let window_ms = spec.length as f64 * 1000.0 / fs;
+    let task_id = p.setup.task.id;
+    sink(LiveUpdate::Started {
+        task: task_id.name().to_string(),
+        classifier: p.description.clone(),
+    });
+
+    let closed_loop = p.setup.pilot.is_some();
+    let (acq_tx, acq_rx) = mpsc::sync_channel::<AcquisitionEvent>(queue_capacity(closed_loop));
+    let (dec_tx, dec_rx) = mpsc::sync_channel::<DecoderMsg>(queue_capacity(closed_loop));
+    let source = std::mem::replace(&mut p.setup.source, Box::new(crate::signal::raw::NoSource));
+    let acquisition = Acquisition::spawn(
+        source,
+        p.setup.clock.clone(),
+        p.setup.acquisition,
+        move |e| acq_tx.send(e).is_ok(),
+    )
+    .map_err(|e| e.to_string())?;
+    let decoder = p.decoder.take().ok_or("the decoder was already started")?;
+    let decoder_thread =
+        spawn_decoder(decoder, acq_rx, dec_tx, fs, window_ms).map_err(|e| e.to_string())?;
+
+    let mut pilot = p.setup.pilot.take().map(|(control, cfg)| {
+        TaskPilot::new(ScriptedPilot::new(control, cfg), &p.setup.task, &p.robot)
+    });
+    let mut trial = Trial {
+        record: TaskTrialRecord {
+            user: p.user.id.clone(),
+            date: p.setup.date,
+            at_utc: now_utc(),
+            task: task_id.name().to_string(),
+            pilot: if pilot.is_some() {
+                Pilot::Scripted
+            } else {
+                Pilot::Participant
+            },
+            completed: false,
+            time_s: 0.0,
+            time_limit_s: p.setup.time_limit_s,
+            mode_switches: 0,
+            switching_time_s: 0.0,
+            collisions: 0,
+            ended_by: None,
+            commands: Vec::new(),
+            mode_changes: Vec::new(),
+            stops: Vec::new(),
+            classifier: p.description.clone(),
+            stability: p.user.stability,
+        },
+    };
+    let origin = p.setup.clock.now();
+    let clock_ms = |c: &Arc<dyn Clock>| (c.now().saturating_sub(origin)).as_secs_f64() * 1000.0;
+    let snapshot_period_ms = (p.setup.snapshot_hz > 0.0).then(|| 1000.0 / p.setup.snapshot_hz);
+    let mut next_snapshot_ms = 0.0;
+    let mut last: Option<Stride> = None;
+    let mut last_decision_ms = 0.0;
+    let mut now_ms = 0.0;
+    let mut listening = true;
+    let ended_by: Option<String> = loop {
+        let msg = match p.setup.time {
+            TimeBase::Lockstep => dec_rx.recv().ok(),
+            TimeBase::Paced => match dec_rx.recv_timeout(Duration::from_millis(5)) {
+                Ok(m) => Some(m),
+                Err(RecvTimeoutError::Timeout) => None,
+                Err(RecvTimeoutError::Disconnected) => {
+                    Some(DecoderMsg::Ended("the decoder stopped".into()))
+                }
+            },
+        };
+        let stride = match msg {
+            Some(DecoderMsg::Stride(s)) => Some(s),
+            Some(DecoderMsg::Ended(why)) => break Some(why),
+            None if p.setup.time == TimeBase::Lockstep => {
+                break Some("the decoder stopped".into());
+            }
+            None => None,
+        };
+        now_ms = match (p.setup.time, &stride) {
+            (TimeBase::Lockstep, Some(s)) => s.t_ms,
+            _ => clock_ms(&p.setup.clock),
+        };
+        let mut outs = Vec::new();
+        let mut end_now = false;
+        while let Ok(c) = commands.try_recv() {
+            match c {
+                LiveCommand::Operator(op) => outs.extend(p.controller.on_operator(now_ms, op)),
+                LiveCommand::EndTrial => end_now = true,
+            }
+        }
+        if end_now {
+            break Some("ended by the clinician".into());
+        }
+        outs.extend(p.controller.on_tick(now_ms));
+        if let Some(s) = &stride {
+            outs.extend(p.controller.on_decision(now_ms, &s.decisions));
+            last_decision_ms = now_ms;
+        }
+        for o in &outs {
+            match o {
+                ControlOutput::Command(slot) => {
+                    let cmd = p.setup.speeds.joint_command(slot);
+                    if let Err(e) = p.robot.command(&cmd) {
+                        // on doubt, stop
+                        tracing::error!(error = %e, "robot refused a command; stopping");
+                        p.robot.stop();
+                    }
+                }
+                ControlOutput::Stop { .. } => p.robot.stop(),
+                ControlOutput::ModeChanged { .. } => {}
+            }
+            trial.log(o);
+            listening = listening && sink(LiveUpdate::Control(o.clone()));
+        }
+        p.robot
+            .advance_to(now_ms / 1000.0)
+            .map_err(|e| e.to_string())?;
+        let complete = p.setup.task.is_complete(&p.robot);
+        if let Some(tp) = pilot.as_mut() {
+            tp.update(
+                now_ms / 1000.0,
+                &p.robot,
+                p.controller.mode(),
+                p.controller.mapping(),
+            );
+        }
+        if let (Some(s), Some(tp)) = (&stride, pilot.as_ref())
+            && (s.t_ms / 40.0).round() as u64 % 25 == 0
+        {
+            let st = p.robot.state();
+            tracing::debug!(
+                t_s = now_ms / 1000.0,
+                mode = %p.controller.mode(),
+                safety = p.controller.safety().name(),
+                attempting = ?tp.pilot().attempting(),
+                decided = ?s.decisions.iter().map(|d| d.gesture.name()).collect::<Vec<_>>(),
+                subgoal = ?tp.current().map(|g| g.kind()),
+                progress = ?tp.progress(),
+                base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
+                lift_m = st.joints.lift_m,
+                arm_m = st.joints.arm_m,
+                "live"
+            );
+        }
+        if stride.is_some() {
+            last = stride;
+        }
+        if let Some(period) = snapshot_period_ms
+            && now_ms >= next_snapshot_ms
+        {
+            next_snapshot_ms = now_ms + period;
+            let snap = snapshot(&p, &trial, &last, now_ms, last_decision_ms, pilot.as_ref());
+            listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
+        }
+        if complete {
+            trial.record.completed = true;
+            break None;
+        }
+        if now_ms >= p.setup.time_limit_s * 1000.0 {
+            break Some(format!("time limit of {} s", p.setup.time_limit_s));
+        }
+        if !listening {
+            break Some("nobody is watching the session".into());
+        }
+    };
+    // safety first: whatever ended the trial, the robot stops
+    p.robot.stop();
+    drop(dec_rx);
+    acquisition.stop();
+    let _ = decoder_thread.join();
+    let stats = p.controller.stats();
+    let st = p.robot.state();
+    trial.record.time_s = now_ms / 1000.0;
+    trial.record.mode_switches = stats.mode_switches;
+    trial.record.switching_time_s = stats.switching_time_ms / 1000.0;
+    trial.record.collisions = st.collisions;
+    trial.record.ended_by = ended_by;
+    p.setup
+        .store
+        .add_task_trial(&trial.record)
+        .map_err(|e| e.to_string())?;
+    sink(LiveUpdate::Ended(Box::new(trial.record)));
+    Ok(())
+}
+
+fn snapshot(
+    p: &Prepared,
+    trial: &Trial,
+    last: &Option<Stride>,
+    now_ms: f64,
+    last_decision_ms: f64,
+    pilot: Option<&TaskPilot>,
+) -> LiveSnapshot {
+    let c = &p.controller;
+    let stats = c.stats();
+    let arms = last
+        .as_ref()
+        .map(|s| {
+            s.decisions
+                .iter()
+                .map(|d| ArmView {
+                    arm: d.arm,
+                    gesture: d.gesture,
+                    confidence: d.confidence,
+                    votes: d.votes,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let cameras = p.setup.cameras.and_then(|(w, h)| {
+        let head = p.robot.render_depth(CameraId::Head, w, h).ok()?;
+        let wrist = p.robot.render_depth(CameraId::Wrist, w, h).ok()?;
+        Some([head, wrist])
+    });
+    let n = trial.record.commands.len();
+    LiveSnapshot {
+        now_ms,
+        mode: c.mode(),
+        bindings: c.mapping().of_mode(c.mode()).copied().collect(),
+        safety: c.safety(),
+        arms,
+        recent_commands: trial.record.commands[n.saturating_sub(8)..].to_vec(),
+        decision_age_ms: now_ms - last_decision_ms,
+        decision_timeout_ms: p.user.stability.decision_timeout_ms,
+        chord_held_ms: c.chord_held_ms(now_ms),
+        mode_switches: stats.mode_switches,
+        switching_time_s: stats.switching_time_ms / 1000.0,
+        robot: p.robot.state(),
+        links: p.robot.link_poses().clone(),
+        footprints: drawing::footprints(&p.robot),
+        task: Some(TaskView {
+            id: p.setup.task.id.name().to_string(),
+            criterion: p.setup.task.id.criterion().to_string(),
+            elapsed_s: now_ms / 1000.0,
+            time_limit_s: p.setup.time_limit_s,
+            complete: p.setup.task.is_complete(&p.robot),
+            subgoals: pilot.map(TaskPilot::progress),
+        }),
+        cameras,
+        decode_us: last.as_ref().map_or(0.0, |s| s.decode_us),
+    }
+}

@@ -1,0 +1,57 @@
+//! What the live screen shows, sent by the control thread: plain data, cheap to clone.
+
+use crate::control::{Binding, CommandSlot, Mode, SafetyState};
+use crate::gesture::Gesture;
+use crate::robot::drawing::Footprint;
+use crate::robot::{DepthImage, LinkPoses, RobotState};
+use crate::signal::Arm;
+
+/// One hand's decoder output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmView {
+    pub arm: Arm,
+    pub gesture: Gesture,
+    pub confidence: f32,
+    pub votes: usize,
+}
+
+/// The live session at one instant.
+#[derive(Debug, Clone)]
+pub struct LiveSnapshot {
+    /// Session time, ms.
+    pub now_ms: f64,
+    pub mode: Mode,
+    /// The current mode's gesture → motion bindings.
+    pub bindings: Vec<Binding>,
+    pub safety: SafetyState,
+    pub arms: Vec<ArmView>,
+    /// The latest commands, newest last.
+    pub recent_commands: Vec<CommandSlot>,
+    /// Age of the newest decision, ms (the watchdog trips above the timeout).
+    pub decision_age_ms: f64,
+    pub decision_timeout_ms: f64,
+    /// How long the mode chord has been held, ms.
+    pub chord_held_ms: Option<f64>,
+    pub mode_switches: u32,
+    pub switching_time_s: f64,
+    pub robot: RobotState,
+    pub links: LinkPoses,
+    pub footprints: Vec<Footprint>,
+    /// Task id, time since its start, subgoals done / planned (scripted pilot only).
+    pub task: Option<TaskView>,
+    /// Head and wrist camera depth images, when asked for.
+    pub cameras: Option<[DepthImage; 2]>,
+    /// Decoder time per stride (both arms), µs.
+    pub decode_us: f64,
+}
+
+/// The task being done.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskView {
+    pub id: String,
+    pub criterion: String,
+    pub elapsed_s: f64,
+    pub time_limit_s: f64,
+    pub complete: bool,
+    pub subgoals: Option<(usize, usize)>,
+}

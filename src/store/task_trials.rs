@@ -1,0 +1,105 @@
+//! Robot task trials: one attempt at a task with live gesture control — whether and how fast it
+//! was completed, the mode switches and the time they cost, collisions, and every command and
+//! mode change the controller issued (the study's review reads these per day).
+
+use std::collections::BTreeMap;
+
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+
+use super::Store;
+use super::error::StoreError;
+use crate::control::{CommandSlot, Mode, StabilityParams, StopReason, SwitchSource};
+use crate::signal::Arm;
+
+/// A mode change during a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModeChangeLog {
+    pub at_ms: f64,
+    pub from: Mode,
+    pub to: Mode,
+    pub by: SwitchSource,
+}
+
+/// A stop during a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StopLog {
+    pub at_ms: f64,
+    pub reason: StopReason,
+}
+
+/// Who drove the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pilot {
+    /// The simulated participant following the task's plan (`--pilot scripted`).
+    Scripted,
+    /// A person (with real sleeves, or the clinician steering the simulated participant).
+    Participant,
+}
+
+/// One task trial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskTrialRecord {
+    pub user: String,
+    pub date: NaiveDate,
+    pub at_utc: String,
+    /// Task id (kebab case, `robot::tasks`).
+    pub task: String,
+    pub pilot: Pilot,
+    pub completed: bool,
+    /// From the start of the trial to completion, or to when it ended.
+    pub time_s: f64,
+    pub time_limit_s: f64,
+    pub mode_switches: u32,
+    pub switching_time_s: f64,
+    pub collisions: u32,
+    /// How the trial ended when not completed (time limit, clinician, stream failure).
+    pub ended_by: Option<String>,
+    /// Every command, in order.
+    pub commands: Vec<CommandSlot>,
+    pub mode_changes: Vec<ModeChangeLog>,
+    pub stops: Vec<StopLog>,
+    pub classifier: BTreeMap<Arm, String>,
+    pub stability: StabilityParams,
+}
+
+impl Store {
+    /// Appends a task trial to its day.
+    pub fn add_task_trial(&self, t: &TaskTrialRecord) -> Result<(), StoreError> {
+        for (field, v) in [
+            ("time_s", t.time_s),
+            ("switching_time_s", t.switching_time_s),
+            ("time_limit_s", t.time_limit_s),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(StoreError::Invalid(format!(
+                    "task trial {}: {field} = {v} must be a finite number ≥ 0",
+                    t.task
+                )));
+            }
+        }
+        if t.completed && t.ended_by.is_some() {
+            return Err(StoreError::Invalid(format!(
+                "task trial {}: completed but ended by {:?}",
+                t.task, t.ended_by
+            )));
+        }
+        self.append_per_day(&self.inner.task_trials, "task trial", &t.user, t.date, t)
+    }
+
+    /// A user's task trials, of one day or all days, in order.
+    pub fn task_trials(
+        &self,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<TaskTrialRecord>, StoreError> {
+        self.scan_per_day(
+            &self.inner.task_trials,
+            "task trial",
+            super::schema::tree::TASK_TRIALS,
+            user,
+            date,
+        )
+    }
+}
