@@ -25,17 +25,26 @@ fn facing_east_wall(x_m: f64) -> SimRobot {
 #[test]
 fn lift_stops_at_its_range_and_obeys_acceleration() {
     let mut s = facing_east_wall(4.0);
-    s.command(&JointCommand::new(30.0).with(Dof::Lift, 1.0)).unwrap();
+    s.command(&JointCommand::new(30.0).with(Dof::Lift, 1.0))
+        .unwrap();
     s.advance_to(0.1).unwrap();
     let v = s.state().velocity[Dof::Lift.index()];
-    assert!(v <= 0.3 * 0.1 + 1e-9, "lift accelerated faster than 0.3 m/s²: {v}");
+    assert!(
+        v <= 0.3 * 0.1 + 1e-9,
+        "lift accelerated faster than 0.3 m/s²: {v}"
+    );
     s.advance_to(20.0).unwrap();
     let st = s.state();
-    assert!((st.joints.lift_m - 1.10).abs() < 1e-9, "{}", st.joints.lift_m);
+    assert!(
+        (st.joints.lift_m - 1.10).abs() < 1e-9,
+        "{}",
+        st.joints.lift_m
+    );
     assert_eq!(st.velocity[Dof::Lift.index()], 0.0);
     // The commanded 1 m/s was clamped to Stretch's 0.15 m/s.
     let mut s = facing_east_wall(4.0);
-    s.command(&JointCommand::new(30.0).with(Dof::Lift, 1.0)).unwrap();
+    s.command(&JointCommand::new(30.0).with(Dof::Lift, 1.0))
+        .unwrap();
     s.advance_to(2.0).unwrap();
     assert!((s.state().velocity[Dof::Lift.index()] - 0.15).abs() < 1e-9);
 }
@@ -50,7 +59,8 @@ fn base_is_capped_when_the_lift_is_high() {
         },
     );
     assert!(s.state().base_capped);
-    s.command(&JointCommand::new(3.0).with(Dof::BaseLinear, 0.3)).unwrap();
+    s.command(&JointCommand::new(3.0).with(Dof::BaseLinear, 0.3))
+        .unwrap();
     s.advance_to(2.5).unwrap();
     let v = s.state().velocity[Dof::BaseLinear.index()];
     assert!((v - 0.1).abs() < 1e-9, "capped base speed {v}");
@@ -59,7 +69,8 @@ fn base_is_capped_when_the_lift_is_high() {
 #[test]
 fn a_command_expires_after_its_slot_and_the_robot_stops_by_itself() {
     let mut s = facing_east_wall(3.9);
-    s.command(&JointCommand::new(1.0).with(Dof::BaseLinear, -0.2)).unwrap();
+    s.command(&JointCommand::new(1.0).with(Dof::BaseLinear, -0.2))
+        .unwrap();
     s.advance_to(1.0).unwrap();
     assert!(s.state().velocity[0] < -0.19);
     s.advance_to(3.0).unwrap();
@@ -73,7 +84,8 @@ fn a_command_expires_after_its_slot_and_the_robot_stops_by_itself() {
 #[test]
 fn stop_halts_at_the_emergency_deceleration() {
     let mut s = facing_east_wall(3.9);
-    s.command(&JointCommand::new(10.0).with(Dof::Arm, 0.3)).unwrap();
+    s.command(&JointCommand::new(10.0).with(Dof::Arm, 0.3))
+        .unwrap();
     s.advance_to(1.0).unwrap();
     assert!((s.state().velocity[Dof::Arm.index()] - 0.3).abs() < 1e-9);
     s.stop();
@@ -81,7 +93,11 @@ fn stop_halts_at_the_emergency_deceleration() {
     let st = s.state();
     assert!(st.stopped);
     // 0.3 m/s at 0.8 m/s² stops in 0.375 s; 0.2 s in, 0.14 m/s remain.
-    assert!((st.velocity[Dof::Arm.index()] - 0.14).abs() < 1e-6, "{}", st.velocity[3]);
+    assert!(
+        (st.velocity[Dof::Arm.index()] - 0.14).abs() < 1e-6,
+        "{}",
+        st.velocity[3]
+    );
     s.advance_to(1.5).unwrap();
     assert_eq!(s.state().velocity[Dof::Arm.index()], 0.0);
 }
@@ -103,23 +119,32 @@ fn bad_input_is_an_error_naming_the_field() {
     })
     .err()
     .unwrap();
-    assert!(matches!(err, RobotError::OutOfRange { field: "arm", .. }), "{err}");
+    assert!(
+        matches!(err, RobotError::OutOfRange { field: "arm", .. }),
+        "{err}"
+    );
     assert!(s.render_depth(CameraId::Head, 0, 10).is_err());
 }
 
 #[test]
 fn the_base_is_blocked_by_a_wall_and_counts_one_collision() {
     let mut s = facing_east_wall(4.5);
-    s.command(&JointCommand::new(6.0).with(Dof::BaseLinear, 0.2)).unwrap();
+    s.command(&JointCommand::new(6.0).with(Dof::BaseLinear, 0.2))
+        .unwrap();
     s.advance_to(6.0).unwrap();
     let st = s.state();
     let front = st.base.x_m + kinematics::BASE_X_MAX_M;
-    assert!(front <= 4.95 + 1.01e-3 && front > 4.94, "front of the base at {front}");
+    assert!(
+        front <= 4.95 + 1.01e-3 && front > 4.94,
+        "front of the base at {front}"
+    );
     assert_eq!(st.collisions, 1, "one contact, one event");
     // Pushing again after backing off is a second event.
-    s.command(&JointCommand::new(7.0).with(Dof::BaseLinear, -0.1)).unwrap();
+    s.command(&JointCommand::new(7.0).with(Dof::BaseLinear, -0.1))
+        .unwrap();
     s.advance_to(7.5).unwrap();
-    s.command(&JointCommand::new(10.0).with(Dof::BaseLinear, 0.1)).unwrap();
+    s.command(&JointCommand::new(10.0).with(Dof::BaseLinear, 0.1))
+        .unwrap();
     s.advance_to(10.0).unwrap();
     assert_eq!(s.state().collisions, 2);
 }
@@ -130,10 +155,17 @@ fn lidar_measures_the_wall_ahead() {
     let scan = s.lidar();
     assert_eq!(scan.ranges_m.len(), 360);
     // Ray 0 points forward (east): wall face at x = 4.95, laser at the base origin.
-    assert!((scan.ranges_m[0] as f64 - 0.45).abs() < 2e-3, "{}", scan.ranges_m[0]);
+    assert!(
+        (scan.ranges_m[0] as f64 - 0.45).abs() < 2e-3,
+        "{}",
+        scan.ranges_m[0]
+    );
     // 30° off axis the same plane is 0.45 / cos 30° away.
     let r30 = scan.ranges_m[30] as f64;
-    assert!((r30 - 0.45 / 30f64.to_radians().cos()).abs() < 3e-3, "{r30}");
+    assert!(
+        (r30 - 0.45 / 30f64.to_radians().cos()).abs() < 3e-3,
+        "{r30}"
+    );
 }
 
 #[test]
@@ -188,23 +220,32 @@ fn wrist_camera_sees_the_cup_between_the_fingers() {
     // Camera 0.15 m behind the grasp centre along the fingers, the cup's near side 0.04 m
     // closer; depth along the axis tilted 0.35 rad.
     let expected = (GRASP_CENTRE_X_M - 0.04) / 0.35f64.cos();
-    assert!((d as f64 - expected).abs() < 0.02, "depth {d}, expected ≈ {expected}");
+    assert!(
+        (d as f64 - expected).abs() < 0.02,
+        "depth {d}, expected ≈ {expected}"
+    );
 }
 
 #[test]
 fn grasp_holds_and_release_drops_under_gravity() {
     let mut s = at_cup(0.09);
-    s.command(&JointCommand::new(2.0).with(Dof::Gripper, -0.1)).unwrap();
+    s.command(&JointCommand::new(2.0).with(Dof::Gripper, -0.1))
+        .unwrap();
     s.advance_to(2.0).unwrap();
     assert_eq!(s.state().held, Some(ObjectId::Cup));
     assert!((s.state().joints.gripper_m - 0.08).abs() < 1e-9);
     let z0 = s.object_pose(ObjectId::Cup).unwrap().translation.z;
-    s.command(&JointCommand::new(4.0).with(Dof::Lift, 0.15)).unwrap();
+    s.command(&JointCommand::new(4.0).with(Dof::Lift, 0.15))
+        .unwrap();
     s.advance_to(4.5).unwrap();
     let z1 = s.object_pose(ObjectId::Cup).unwrap().translation.z;
-    assert!(z1 - z0 > 0.25, "the cup did not follow the lift: {z0} → {z1}");
+    assert!(
+        z1 - z0 > 0.25,
+        "the cup did not follow the lift: {z0} → {z1}"
+    );
     // Open: the cup is let go once the fingers clear it, then falls freely.
-    s.command(&JointCommand::new(10.0).with(Dof::Gripper, 0.1)).unwrap();
+    s.command(&JointCommand::new(10.0).with(Dof::Gripper, 0.1))
+        .unwrap();
     let mut t = 4.5;
     while s.state().held.is_some() {
         t += 0.01;
@@ -215,7 +256,10 @@ fn grasp_holds_and_release_drops_under_gravity() {
     s.advance_to(t + 0.15).unwrap();
     let drop = z_release - s.object_pose(ObjectId::Cup).unwrap().translation.z;
     let free_fall = 0.5 * 9.81 * 0.15f64.powi(2);
-    assert!((drop - free_fall).abs() < 0.15 * free_fall, "fell {drop} m in 0.15 s, free fall {free_fall}");
+    assert!(
+        (drop - free_fall).abs() < 0.15 * free_fall,
+        "fell {drop} m in 0.15 s, free fall {free_fall}"
+    );
     s.advance_to(t + 2.0).unwrap();
     let rest = s.object_pose(ObjectId::Cup).unwrap().translation.z;
     // On the table, upright (centre 6 cm up) or tipped over on its side (4 cm up).
@@ -227,8 +271,12 @@ fn grasp_holds_and_release_drops_under_gravity() {
 fn same_seed_same_run_other_seed_other_placement() {
     let run = |seed| {
         let mut s = SimRobot::new(seed);
-        s.command(&JointCommand::new(2.0).with(Dof::BaseAngular, 0.5).with(Dof::Lift, 0.1))
-            .unwrap();
+        s.command(
+            &JointCommand::new(2.0)
+                .with(Dof::BaseAngular, 0.5)
+                .with(Dof::Lift, 0.1),
+        )
+        .unwrap();
         s.advance_to(3.0).unwrap();
         (s.state(), s.object_pose(ObjectId::Cup).unwrap())
     };

@@ -119,7 +119,9 @@ pub fn footprints(sim: &SimRobot) -> Vec<Footprint> {
             continue;
         };
         let half = match id.spec().shape {
-            home::ObjectShape::Cylinder { radius_m, height_m } => [radius_m, radius_m, height_m / 2.0],
+            home::ObjectShape::Cylinder { radius_m, height_m } => {
+                [radius_m, radius_m, height_m / 2.0]
+            }
             home::ObjectShape::Box { half_m } => half_m,
         };
         let (polygon, z_m) = box_outline(&pose, half);
@@ -165,7 +167,8 @@ pub fn side_profile(
             for sx in [-1.0, 1.0] {
                 for sy in [-1.0, 1.0] {
                     for sz in [-1.0, 1.0] {
-                        let p = inv * (pose * Point3::from(Vector3::new(sx * h[0], sy * h[1], sz * h[2])));
+                        let p = inv
+                            * (pose * Point3::from(Vector3::new(sx * h[0], sy * h[1], sz * h[2])));
                         pts.push((p.y, p.z));
                     }
                 }

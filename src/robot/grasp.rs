@@ -28,7 +28,10 @@ pub const CURTAIN_SLIP_M: f64 = 0.12;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Held {
     /// An object and its pose in the gripper frame.
-    Object { id: ObjectId, in_gripper: Isometry3<f64> },
+    Object {
+        id: ObjectId,
+        in_gripper: Isometry3<f64>,
+    },
     Curtain,
 }
 

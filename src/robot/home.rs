@@ -43,7 +43,10 @@ pub enum Kind {
 impl Kind {
     /// Whether the robot's links are stopped by (and count a collision against) this kind.
     pub fn blocks_robot(self) -> bool {
-        matches!(self, Kind::Wall | Kind::Furniture | Kind::Wheelchair | Kind::Floor)
+        matches!(
+            self,
+            Kind::Wall | Kind::Furniture | Kind::Wheelchair | Kind::Floor
+        )
     }
 }
 
@@ -106,34 +109,124 @@ pub const NIGHTSTAND_TOP_M: f64 = 0.60;
 /// Walls, furniture and the wheelchair: everything fixed that the robot must not hit.
 pub const STATIC_BOXES: &[StaticBox] = &[
     // Outer walls (0.1 m thick).
-    sb("wall-south", Kind::Wall, [-0.05, -0.05, 0.0], [10.05, 0.05, H]),
-    sb("wall-north", Kind::Wall, [-0.05, 4.95, 0.0], [10.05, 5.05, H]),
+    sb(
+        "wall-south",
+        Kind::Wall,
+        [-0.05, -0.05, 0.0],
+        [10.05, 0.05, H],
+    ),
+    sb(
+        "wall-north",
+        Kind::Wall,
+        [-0.05, 4.95, 0.0],
+        [10.05, 5.05, H],
+    ),
     sb("wall-west", Kind::Wall, [-0.05, 0.05, 0.0], [0.05, 4.95, H]),
     sb("wall-east", Kind::Wall, [9.95, 0.05, 0.0], [10.05, 4.95, H]),
     // Bedroom | hallway, door opening y 2.0–2.9.
-    sb("wall-bedroom-hall-s", Kind::Wall, [4.95, 0.05, 0.0], [5.05, 2.0, H]),
-    sb("wall-bedroom-hall-n", Kind::Wall, [4.95, 2.9, 0.0], [5.05, 4.95, H]),
+    sb(
+        "wall-bedroom-hall-s",
+        Kind::Wall,
+        [4.95, 0.05, 0.0],
+        [5.05, 2.0, H],
+    ),
+    sb(
+        "wall-bedroom-hall-n",
+        Kind::Wall,
+        [4.95, 2.9, 0.0],
+        [5.05, 4.95, H],
+    ),
     // Hallway | kitchen, open doorway y 3.0–4.0.
-    sb("wall-hall-kitchen-s", Kind::Wall, [6.45, 0.05, 0.0], [6.55, 3.0, H]),
-    sb("wall-hall-kitchen-n", Kind::Wall, [6.45, 4.0, 0.0], [6.55, 4.95, H]),
+    sb(
+        "wall-hall-kitchen-s",
+        Kind::Wall,
+        [6.45, 0.05, 0.0],
+        [6.55, 3.0, H],
+    ),
+    sb(
+        "wall-hall-kitchen-n",
+        Kind::Wall,
+        [6.45, 4.0, 0.0],
+        [6.55, 4.95, H],
+    ),
     // Bedroom.
-    sb("bed", Kind::Furniture, [0.05, 2.95, 0.0], [1.65, 4.95, BED_TOP_M]),
-    sb("nightstand", Kind::Furniture, [1.7, 4.5, 0.0], [2.2, 4.95, NIGHTSTAND_TOP_M]),
-    sb("dresser", Kind::Furniture, [2.5, 4.45, 0.0], [3.7, 4.95, DRESSER_TOP_M]),
-    sb("side-table", Kind::Furniture, [2.6, 2.05, 0.0], [3.4, 2.65, SIDE_TABLE_TOP_M]),
-    sb("aquarium-stand", Kind::Furniture, [3.6, 0.05, 0.0], [4.6, 0.45, 0.75]),
-    sb("aquarium", Kind::Furniture, [3.65, 0.08, 0.75], [4.55, 0.42, 1.25]),
-    sb("wheelchair", Kind::Wheelchair, [2.0, 1.18, 0.0], [3.0, 1.82, 0.55]),
-    sb("wheelchair-back", Kind::Wheelchair, [2.0, 1.18, 0.55], [2.1, 1.82, 1.1]),
+    sb(
+        "bed",
+        Kind::Furniture,
+        [0.05, 2.95, 0.0],
+        [1.65, 4.95, BED_TOP_M],
+    ),
+    sb(
+        "nightstand",
+        Kind::Furniture,
+        [1.7, 4.5, 0.0],
+        [2.2, 4.95, NIGHTSTAND_TOP_M],
+    ),
+    sb(
+        "dresser",
+        Kind::Furniture,
+        [2.5, 4.45, 0.0],
+        [3.7, 4.95, DRESSER_TOP_M],
+    ),
+    sb(
+        "side-table",
+        Kind::Furniture,
+        [2.6, 2.25, 0.0],
+        [3.4, 2.85, SIDE_TABLE_TOP_M],
+    ),
+    sb(
+        "aquarium-stand",
+        Kind::Furniture,
+        [3.6, 0.05, 0.0],
+        [4.6, 0.45, 0.75],
+    ),
+    sb(
+        "aquarium",
+        Kind::Furniture,
+        [3.65, 0.08, 0.75],
+        [4.55, 0.42, 1.25],
+    ),
+    sb(
+        "wheelchair",
+        Kind::Wheelchair,
+        [2.0, 1.18, 0.0],
+        [3.0, 1.82, 0.55],
+    ),
+    sb(
+        "wheelchair-back",
+        Kind::Wheelchair,
+        [2.0, 1.18, 0.55],
+        [2.1, 1.82, 1.1],
+    ),
     // Kitchen.
-    sb("kitchen-table", Kind::Furniture, [8.0, 2.0, 0.0], [9.0, 2.8, KITCHEN_TABLE_TOP_M]),
-    sb("counter", Kind::Furniture, [9.35, 0.05, 0.0], [9.95, 4.95, 0.9]),
-    sb("fridge", Kind::Furniture, [6.6, 4.25, 0.0], [7.3, 4.95, 1.8]),
+    sb(
+        "kitchen-table",
+        Kind::Furniture,
+        [8.0, 2.0, 0.0],
+        [9.0, 2.8, KITCHEN_TABLE_TOP_M],
+    ),
+    sb(
+        "counter",
+        Kind::Furniture,
+        [9.35, 0.05, 0.0],
+        [9.95, 4.95, 0.9],
+    ),
+    sb(
+        "fridge",
+        Kind::Furniture,
+        [6.6, 4.25, 0.0],
+        [7.3, 4.95, 1.8],
+    ),
 ];
 
 /// The user's body in the wheelchair (contact zones, not obstacles).
 pub const USER_BOXES: &[StaticBox] = &[
-    sb("user-torso", Kind::User, [2.12, 1.28, 0.55], [2.42, 1.72, 1.12]),
+    sb(
+        "user-torso",
+        Kind::User,
+        [2.12, 1.28, 0.55],
+        [2.42, 1.72, 1.12],
+    ),
     sb("user-legs", Kind::User, [2.42, 1.3, 0.45], [2.95, 1.7, 0.6]),
 ];
 
@@ -149,7 +242,12 @@ pub const USER_LEFT_SHOULDER: [f64; 3] = [2.26, 1.72, 1.1];
 pub const USER_HANDOVER: [f64; 3] = [2.62, 1.5, 0.85];
 
 /// The light switch plate on the bedroom's east wall and the zone a fingertip must enter.
-pub const LIGHT_SWITCH: StaticBox = sb("light-switch", Kind::Fixture, [4.935, 3.16, 1.06], [4.95, 3.24, 1.14]);
+pub const LIGHT_SWITCH: StaticBox = sb(
+    "light-switch",
+    Kind::Fixture,
+    [4.935, 3.16, 1.06],
+    [4.95, 3.24, 1.14],
+);
 pub const LIGHT_SWITCH_PRESS_ZONE: Aabb = Aabb::new([4.9, 3.15, 1.05], [4.95, 3.25, 1.15]);
 
 /// Door between bedroom and hallway: hinge, leaf width and thickness (m); it opens into the
@@ -202,8 +300,13 @@ pub enum ObjectId {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ObjectShape {
     /// Upright cylinder.
-    Cylinder { radius_m: f64, height_m: f64 },
-    Box { half_m: [f64; 3] },
+    Cylinder {
+        radius_m: f64,
+        height_m: f64,
+    },
+    Box {
+        half_m: [f64; 3],
+    },
 }
 
 impl ObjectShape {
@@ -314,10 +417,10 @@ impl ObjectId {
     /// Default resting place: (x, y, yaw) on a surface of height `surface_m`.
     pub fn default_place(self) -> Placement {
         match self {
-            ObjectId::Cup => Placement::on(2.85, 2.35, 0.0, SIDE_TABLE_TOP_M),
-            ObjectId::Lid => Placement::on(3.1, 2.25, 0.0, SIDE_TABLE_TOP_M),
+            ObjectId::Cup => Placement::on(2.85, 2.55, 0.0, SIDE_TABLE_TOP_M),
+            ObjectId::Lid => Placement::on(3.1, 2.45, 0.0, SIDE_TABLE_TOP_M),
             ObjectId::SmallTowel => Placement::on(2.8, 4.7, 0.0, DRESSER_TOP_M),
-            ObjectId::LargeTowel => Placement::on(1.0, 3.7, 0.3, BED_TOP_M),
+            ObjectId::LargeTowel => Placement::on(1.35, 3.6, 0.0, BED_TOP_M),
             ObjectId::EnergyDrink => Placement::on(8.2, 2.4, 0.0, KITCHEN_TABLE_TOP_M),
             ObjectId::Tablet => Placement::on(1.95, 4.72, 0.0, NIGHTSTAND_TOP_M),
         }
@@ -352,10 +455,10 @@ impl Placement {
 
 /// Tape pieces for the wipe task: five 5 × 2 cm pieces in a 0.2 m square on the side table.
 pub const TAPE_PIECES: [[f64; 2]; 5] = [
-    [2.9, 2.25],
-    [3.1, 2.25],
-    [3.0, 2.35],
     [2.9, 2.45],
     [3.1, 2.45],
+    [3.0, 2.55],
+    [2.9, 2.65],
+    [3.1, 2.65],
 ];
 pub const TAPE_HALF_M: [f64; 2] = [0.025, 0.01];

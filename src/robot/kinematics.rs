@@ -61,7 +61,11 @@ pub struct BasePose {
 
 impl BasePose {
     pub fn new(x_m: f64, y_m: f64, heading_rad: f64) -> Self {
-        Self { x_m, y_m, heading_rad }
+        Self {
+            x_m,
+            y_m,
+            heading_rad,
+        }
     }
 
     pub fn isometry(&self) -> Isometry3<f64> {
@@ -437,7 +441,11 @@ mod tests {
         // By hand: wrist at (0.01, 0.13 − 0.32 − 0.2, 0.21 + 0.5) = (0.01, −0.39, 0.71);
         // pitch axis 0.07 lower; the grasp centre 0.04 + 0.15 further along −y.
         let expected = Vector3::new(0.01, -0.39 - 0.19, 0.71 - 0.07);
-        assert!(close(poses.grasp_centre(), expected), "{}", poses.grasp_centre());
+        assert!(
+            close(poses.grasp_centre(), expected),
+            "{}",
+            poses.grasp_centre()
+        );
         // Fingers on either side along the closing axis (world x here).
         let fl = poses.get(LinkId::FingerLeft).translation.vector;
         let fr = poses.get(LinkId::FingerRight).translation.vector;
@@ -460,7 +468,11 @@ mod tests {
         // so the grasp centre is at (0.01 + 0.19, −0.19, 0.14). Heading π/2 maps base (x, y)
         // to world (−y, x), plus (1, 2).
         let expected = Vector3::new(1.0 + 0.19, 2.0 + 0.01 + 0.19, 0.14);
-        assert!(close(poses.grasp_centre(), expected), "{}", poses.grasp_centre());
+        assert!(
+            close(poses.grasp_centre(), expected),
+            "{}",
+            poses.grasp_centre()
+        );
     }
 
     #[test]
@@ -475,7 +487,8 @@ mod tests {
         };
         let poses = forward(&BasePose::default(), &j);
         let w = wrist_point_base(0.6, 0.1);
-        let expected = w + Vector3::new(0.0, 0.0, -WRIST_DROP_M - PITCH_TO_ROLL_M - GRASP_CENTRE_X_M);
+        let expected =
+            w + Vector3::new(0.0, 0.0, -WRIST_DROP_M - PITCH_TO_ROLL_M - GRASP_CENTRE_X_M);
         assert!((poses.grasp_centre() - expected).norm() < 1e-9);
     }
 

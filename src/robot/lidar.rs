@@ -33,7 +33,8 @@ impl LidarScan {
             .filter(|(_, r)| r.is_finite())
             .map(|(i, r)| {
                 let a = self.angle_min_rad + i as f64 * self.angle_increment_rad;
-                let p = self.origin * nalgebra::Point3::new(a.cos() * *r as f64, a.sin() * *r as f64, 0.0);
+                let p = self.origin
+                    * nalgebra::Point3::new(a.cos() * *r as f64, a.sin() * *r as f64, 0.0);
                 (p.x, p.y)
             })
             .collect()
@@ -51,9 +52,8 @@ impl LidarScan {
 
 /// Scans from the laser's world pose.
 pub fn scan(scene: &Scene, origin: &Isometry3<f64>) -> LidarScan {
-    let pred = |i: &ColliderInfo| {
-        !matches!(i.kind, Kind::Robot | Kind::Tape) && !(i.kind == Kind::Floor)
-    };
+    let pred =
+        |i: &ColliderInfo| !matches!(i.kind, Kind::Robot | Kind::Tape) && !(i.kind == Kind::Floor);
     let inc = std::f64::consts::TAU / LIDAR_RAYS as f64;
     let o = origin.translation.vector;
     let ranges_m = (0..LIDAR_RAYS)

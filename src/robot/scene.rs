@@ -75,7 +75,6 @@ pub(crate) fn v3(v: Vector3<f64>) -> Vector {
     Vector::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
-
 fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
@@ -128,7 +127,64 @@ pub(crate) fn curtain_box(edge_y_m: f64) -> (Isometry3<f64>, [f64; 3]) {
     )
 }
 
+/// Inserts an object's body (dynamic, or kinematic while held) and collider.
+fn insert_object(
+    world: &mut PhysicsWorld,
+    id: ObjectId,
+    pose: &Isometry3<f64>,
+    info: u128,
+    kinematic: bool,
+) -> ObjectBody {
+    let spec = id.spec();
+    let builder = if kinematic {
+        RigidBodyBuilder::kinematic_position_based()
+    } else {
+        RigidBodyBuilder::dynamic()
+    };
+    let body = world.insert_body(
+        builder
+            .pose(to_pose(pose))
+            .ccd_enabled(matches!(id, ObjectId::Lid | ObjectId::Tablet))
+            .angular_damping(0.5)
+            .linear_damping(0.1),
+    );
+    let collider = world.insert_collider(
+        object_collider(&spec.shape)
+            .mass(spec.mass_kg as f32)
+            .friction(0.8)
+            .restitution(0.0)
+            .collision_groups(if kinematic {
+                // Held: no contacts (our contact check keeps it out of furniture).
+                groups(G_OBJECT, Group::NONE)
+            } else {
+                groups(G_OBJECT, G_ROBOT | G_OBJECT | G_STATIC | G_DOOR)
+            })
+            .user_data(info),
+        Some(body),
+    );
+    ObjectBody { id, body, collider }
+}
+
 impl Scene {
+    /// Replaces an object's body by a kinematic (held) or dynamic (free) one at its current
+    /// pose (a fresh body starts with clean velocities and island membership).
+    pub(crate) fn set_object_held(&mut self, id: ObjectId, held: bool) {
+        let Some(k) = self.objects.iter().position(|o| o.id == id) else {
+            return;
+        };
+        let o = self.objects[k];
+        let Some(co) = self.world.colliders.get(o.collider) else {
+            return;
+        };
+        let info = co.user_data;
+        let Some(b) = self.world.bodies.get(o.body) else {
+            return;
+        };
+        let pose = from_pose(b.position());
+        self.world.remove_body_with_colliders(o.body, true);
+        self.objects[k] = insert_object(&mut self.world, id, &pose, info, held);
+    }
+
     /// Builds the home with the objects at the given places and the robot at its link poses.
     pub(crate) fn build(
         places: &[(ObjectId, Isometry3<f64>)],
@@ -207,7 +263,11 @@ impl Scene {
                     kind: Kind::Tape,
                     aabb: home::Aabb::new(
                         [t[0] - home::TAPE_HALF_M[0], t[1] - home::TAPE_HALF_M[1], z],
-                        [t[0] + home::TAPE_HALF_M[0], t[1] + home::TAPE_HALF_M[1], z + 0.001],
+                        [
+                            t[0] + home::TAPE_HALF_M[0],
+                            t[1] + home::TAPE_HALF_M[1],
+                            z + 0.001,
+                        ],
                     ),
                 },
             );
@@ -269,7 +329,8 @@ impl Scene {
             },
         );
         let (cpose, chalf) = curtain_box(curtain_edge_y_m);
-        let curtain = world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(to_pose(&cpose)));
+        let curtain =
+            world.insert_body(RigidBodyBuilder::kinematic_position_based().pose(to_pose(&cpose)));
         let curtain_collider = world.insert_collider(
             ColliderBuilder::cuboid(chalf[0] as f32, chalf[1] as f32, chalf[2] as f32)
                 .collision_groups(groups(G_GHOST, Group::NONE))
@@ -280,7 +341,6 @@ impl Scene {
         // Objects.
         let mut objects = Vec::new();
         for &(id, pose) in places {
-            let spec = id.spec();
             let info = add_info(
                 &mut infos,
                 ColliderInfo {
@@ -290,23 +350,7 @@ impl Scene {
                     link: None,
                 },
             );
-            let body = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .pose(to_pose(&pose))
-                    .ccd_enabled(matches!(id, ObjectId::Lid | ObjectId::Tablet))
-                    .angular_damping(0.5)
-                    .linear_damping(0.1),
-            );
-            let collider = world.insert_collider(
-                object_collider(&spec.shape)
-                    .mass(spec.mass_kg as f32)
-                    .friction(0.8)
-                    .restitution(0.0)
-                    .collision_groups(groups(G_OBJECT, G_ROBOT | G_OBJECT | G_STATIC | G_DOOR))
-                    .user_data(info),
-                Some(body),
-            );
-            objects.push(ObjectBody { id, body, collider });
+            objects.push(insert_object(&mut world, id, &pose, info, false));
         }
 
         // Robot links: kinematic boxes posed from our forward kinematics every step.
@@ -404,7 +448,9 @@ impl Scene {
             if !pred(info) {
                 continue;
             }
-            if let Ok(Some(c)) = query::contact(pos, shape, co.position(), co.shape(), NEAR_M as f32) {
+            if let Ok(Some(c)) =
+                query::contact(pos, shape, co.position(), co.shape(), NEAR_M as f32)
+            {
                 deepest = deepest.max(-(c.dist as f64));
             }
         }
@@ -436,9 +482,8 @@ impl Scene {
         pred: &dyn Fn(&ColliderInfo) -> bool,
     ) -> Option<(f64, ColliderHandle)> {
         let infos = &self.infos;
-        let predicate = |_h: ColliderHandle, co: &Collider| {
-            infos.get(co.user_data as usize).is_some_and(pred)
-        };
+        let predicate =
+            |_h: ColliderHandle, co: &Collider| infos.get(co.user_data as usize).is_some_and(pred);
         let filter = QueryFilter::default().predicate(&predicate);
         let qp = self.world.query_pipeline_with_filter(filter);
         let ray = Ray::new(v3(origin), v3(dir));

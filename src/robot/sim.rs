@@ -238,14 +238,14 @@ impl SimRobot {
             places.push((id, pose));
         }
         let mut scene = Scene::build(&places, &poses, cfg.door_angle_rad, curtain);
-        if let Some(Held::Object { id, .. }) = held
-            && let Some(o) = scene.object(id).copied()
-            && let Some(b) = scene.world.bodies.get_mut(o.body)
-        {
-            b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        if let Some(Held::Object { id, .. }) = held {
+            scene.set_object_held(id, true);
         }
-        // Fill the broad phase so queries work before the first step.
-        scene.world.detect_collisions(&(), &());
+        // One physics step (not counted as robot time) fills the broad phase so queries work
+        // from the start. `detect_collisions` would too, but it consumes the bodies' change
+        // flags without registering them with the island manager, which later trips rapier's
+        // island bookkeeping when a kinematic link first touches an object.
+        scene.world.step();
         let mut sim = SimRobot {
             scene,
             steps: 0,
@@ -325,7 +325,13 @@ impl SimRobot {
     }
 
     /// Penetration depths into blocking kinds for a candidate pose.
-    fn depths_at(&self, base: &BasePose, joints: &JointState, base_links: bool, manip: bool) -> Depths {
+    fn depths_at(
+        &self,
+        base: &BasePose,
+        joints: &JointState,
+        base_links: bool,
+        manip: bool,
+    ) -> Depths {
         let poses = kinematics::forward(base, joints);
         let mut d = Depths::default();
         for (i, link) in LinkId::ALL.iter().enumerate() {
@@ -333,9 +339,11 @@ impl SimRobot {
             if (m && !manip) || (!m && !base_links) {
                 continue;
             }
-            let depth = self.scene.penetration(&poses.poses[i], link.half_extents_m(), |info: &ColliderInfo| {
-                info.kind.blocks_robot() && !(info.kind == Kind::Floor && !m)
-            });
+            let depth = self.scene.penetration(
+                &poses.poses[i],
+                link.half_extents_m(),
+                |info: &ColliderInfo| info.kind.blocks_robot() && !(info.kind == Kind::Floor && !m),
+            );
             if m {
                 d.manip = d.manip.max(depth);
             } else {
@@ -349,9 +357,9 @@ impl SimRobot {
                 let shape = co.shape();
                 let local = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
                 let pos = scene::to_pose(&pose) * local;
-                d.held = self.scene.penetration_shape(&pos, shape, |info: &ColliderInfo| {
-                    info.kind.blocks_robot()
-                });
+                d.held = self
+                    .scene
+                    .penetration_shape(&pos, shape, |info: &ColliderInfo| info.kind.blocks_robot());
             }
         }
         d
@@ -470,12 +478,30 @@ impl SimRobot {
                 ] {
                     let mut trial = accepted;
                     let moved = match dof {
-                        Dof::Lift => { trial.lift_m = cand.lift_m; cand.lift_m != accepted.lift_m }
-                        Dof::Arm => { trial.arm_m = cand.arm_m; cand.arm_m != accepted.arm_m }
-                        Dof::WristYaw => { trial.wrist_yaw_rad = cand.wrist_yaw_rad; cand.wrist_yaw_rad != accepted.wrist_yaw_rad }
-                        Dof::WristPitch => { trial.wrist_pitch_rad = cand.wrist_pitch_rad; cand.wrist_pitch_rad != accepted.wrist_pitch_rad }
-                        Dof::WristRoll => { trial.wrist_roll_rad = cand.wrist_roll_rad; cand.wrist_roll_rad != accepted.wrist_roll_rad }
-                        _ => { trial.gripper_m = cand.gripper_m; cand.gripper_m != accepted.gripper_m }
+                        Dof::Lift => {
+                            trial.lift_m = cand.lift_m;
+                            cand.lift_m != accepted.lift_m
+                        }
+                        Dof::Arm => {
+                            trial.arm_m = cand.arm_m;
+                            cand.arm_m != accepted.arm_m
+                        }
+                        Dof::WristYaw => {
+                            trial.wrist_yaw_rad = cand.wrist_yaw_rad;
+                            cand.wrist_yaw_rad != accepted.wrist_yaw_rad
+                        }
+                        Dof::WristPitch => {
+                            trial.wrist_pitch_rad = cand.wrist_pitch_rad;
+                            cand.wrist_pitch_rad != accepted.wrist_pitch_rad
+                        }
+                        Dof::WristRoll => {
+                            trial.wrist_roll_rad = cand.wrist_roll_rad;
+                            cand.wrist_roll_rad != accepted.wrist_roll_rad
+                        }
+                        _ => {
+                            trial.gripper_m = cand.gripper_m;
+                            cand.gripper_m != accepted.gripper_m
+                        }
                     };
                     if !moved {
                         continue;
@@ -561,11 +587,16 @@ impl SimRobot {
     fn update_grasp(&mut self) {
         let aperture = self.joints.gripper_m;
         match self.held {
-            Some(h) if aperture >= (h.grasp_width_m() + grasp::RELEASE_MARGIN_M).min(0.0895) => self.release(),
+            Some(h) if aperture >= (h.grasp_width_m() + grasp::RELEASE_MARGIN_M).min(0.0895) => {
+                self.release()
+            }
             Some(Held::Curtain) => {
                 let p = self.poses.grasp_centre();
                 let off = ((p.x - home::CURTAIN_RAIL_X_M).powi(2)
-                    + (p.z.clamp(home::CURTAIN_HANDLE_Z.0, home::CURTAIN_HANDLE_Z.1) - p.z).powi(2))
+                    + (p.z
+                        .clamp(home::CURTAIN_HANDLE_Z.0, home::CURTAIN_HANDLE_Z.1)
+                        - p.z)
+                        .powi(2))
                 .sqrt();
                 if off > grasp::CURTAIN_SLIP_M {
                     self.held = None;
@@ -578,8 +609,12 @@ impl SimRobot {
             None => {
                 // Only fingers that are closing (or closed) take hold.
                 if self.vel[Dof::Gripper.index()] <= 0.0
-                    && let Some(h) =
-                        grasp::try_grasp(&self.scene, &self.poses, aperture, self.home.curtain_edge_y_m)
+                    && let Some(h) = grasp::try_grasp(
+                        &self.scene,
+                        &self.poses,
+                        aperture,
+                        self.home.curtain_edge_y_m,
+                    )
                 {
                     self.attach(h);
                 }
@@ -588,11 +623,8 @@ impl SimRobot {
     }
 
     fn attach(&mut self, h: Held) {
-        if let Held::Object { id, .. } = h
-            && let Some(o) = self.scene.object(id).copied()
-            && let Some(b) = self.scene.world.bodies.get_mut(o.body)
-        {
-            b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+        if let Held::Object { id, .. } = h {
+            self.scene.set_object_held(id, true);
         }
         self.joints.gripper_m = self.joints.gripper_m.max(h.grasp_width_m());
         self.vel[Dof::Gripper.index()] = 0.0;
@@ -601,13 +633,8 @@ impl SimRobot {
     }
 
     fn release(&mut self) {
-        if let Some(Held::Object { id, .. }) = self.held
-            && let Some(o) = self.scene.object(id).copied()
-            && let Some(b) = self.scene.world.bodies.get_mut(o.body)
-        {
-            b.set_body_type(RigidBodyType::Dynamic, true);
-            b.set_linvel(Vector::ZERO, true);
-            b.set_angvel(Vector::ZERO, true);
+        if let Some(Held::Object { id, .. }) = self.held {
+            self.scene.set_object_held(id, false);
         }
         self.held = None;
         self.depths.held = -scene::NEAR_M;
@@ -664,7 +691,9 @@ impl SimRobot {
         }
         let door = self.scene.door;
         if let Some(b) = self.scene.world.bodies.get_mut(door) {
-            b.set_next_kinematic_position(scene::to_pose(&scene::door_pose(self.home.door_angle_rad)));
+            b.set_next_kinematic_position(scene::to_pose(&scene::door_pose(
+                self.home.door_angle_rad,
+            )));
         }
         let (cpose, chalf) = scene::curtain_box(self.home.curtain_edge_y_m);
         let curtain = self.scene.curtain;
@@ -673,7 +702,11 @@ impl SimRobot {
         }
         let cc = self.scene.curtain_collider;
         if let Some(c) = self.scene.world.colliders.get_mut(cc) {
-            c.set_shape(SharedShape::cuboid(chalf[0] as f32, chalf[1] as f32, chalf[2] as f32));
+            c.set_shape(SharedShape::cuboid(
+                chalf[0] as f32,
+                chalf[1] as f32,
+                chalf[2] as f32,
+            ));
         }
     }
 
@@ -692,9 +725,11 @@ impl SimRobot {
             if link.is_manipulator()
                 && !self
                     .scene
-                    .intersecting(&self.poses.poses[i], link.half_extents_m(), |info: &ColliderInfo| {
-                        info.kind == Kind::User
-                    })
+                    .intersecting(
+                        &self.poses.poses[i],
+                        link.half_extents_m(),
+                        |info: &ColliderInfo| info.kind == Kind::User,
+                    )
                     .is_empty()
             {
                 touching = true;

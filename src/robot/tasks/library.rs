@@ -1,0 +1,532 @@
+//! Setups and plans of every task. Plans are computed from where things actually are (the seed
+//! moves objects a little), with the inverse kinematics of `kinematics`. Base poses are chosen
+//! so the straight drives and turns between them keep clear of the furniture (see the map in
+//! `home`).
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use nalgebra::Vector3;
+
+use super::TaskId;
+use super::plan::{ArmTarget, BaseTarget, Purpose, Subgoal, Tool};
+use crate::robot::home::{self, ObjectId, Placement};
+use crate::robot::kinematics::{self, BasePose, FINGER_END_M, GRASP_CENTRE_X_M, JointState};
+use crate::robot::sim::{SimConfig, SimRobot};
+
+const SOUTH: f64 = -FRAC_PI_2;
+const NORTH: f64 = FRAC_PI_2;
+const EAST: f64 = 0.0;
+/// Wrist straight out (yaw, pitch, roll) and pointing down.
+const OUT: [f64; 3] = [0.0, 0.0, 0.0];
+/// Pitch −1.57 rad is the bottom of Stretch's pitch range.
+const DOWN: [f64; 3] = [0.0, -1.57, 0.0];
+const OPEN_M: f64 = 0.09;
+/// Base y on the side table's north side (facing east, the arm reaches south over the table).
+const NORTH_SIDE_Y_M: f64 = 3.07;
+
+/// Arm extension that reaches `y_m` from the table's north side with the wrist pointing down.
+fn arm_from_north(y_m: f64) -> f64 {
+    NORTH_SIDE_Y_M + kinematics::MAST_Y_M - kinematics::ARM_TUBE_M - y_m
+}
+
+/// A waypoint `back_m` behind a base pose (against its heading).
+fn behind(b: &BasePose, back_m: f64) -> Subgoal {
+    drive(
+        b.x_m - back_m * b.heading_rad.cos(),
+        b.y_m - back_m * b.heading_rad.sin(),
+        b.heading_rad,
+    )
+}
+
+fn grasp_g() -> Vector3<f64> {
+    Vector3::new(GRASP_CENTRE_X_M, 0.0, 0.0)
+}
+
+/// The setup of a task for a seed.
+pub fn setup(id: TaskId, seed: u64) -> SimConfig {
+    let base = SimConfig {
+        seed,
+        ..SimConfig::default()
+    };
+    let on_dresser = |x: f64| Placement::on(x, 4.7, 0.0, home::DRESSER_TOP_M);
+    match id {
+        TaskId::DrinkFromCup => base,
+        TaskId::LidOnCup => SimConfig {
+            base: BasePose::new(3.9, NORTH_SIDE_Y_M, EAST),
+            ..base
+        },
+        TaskId::ScratchShoulder => SimConfig {
+            base: BasePose::new(2.24, 2.6, EAST),
+            ..base
+        },
+        TaskId::TowelWipeTable => SimConfig {
+            base: BasePose::new(3.9, NORTH_SIDE_Y_M, EAST),
+            joints: JointState {
+                lift_m: 0.6,
+                arm_m: 0.0,
+                wrist_yaw_rad: 0.0,
+                wrist_pitch_rad: -1.57,
+                wrist_roll_rad: 0.0,
+                ..JointState::default()
+            },
+            held: Some(ObjectId::SmallTowel),
+            places: vec![
+                (ObjectId::Cup, on_dresser(2.7)),
+                (ObjectId::Lid, on_dresser(3.0)),
+            ],
+            ..base
+        },
+        TaskId::EnergyDrinkKitchen => SimConfig {
+            base: BasePose::new(4.3, 2.45, EAST),
+            ..base
+        },
+        TaskId::TowelWipeFace => SimConfig {
+            places: vec![
+                (
+                    ObjectId::SmallTowel,
+                    Placement::on(3.05, 2.6, 0.0, home::SIDE_TABLE_TOP_M),
+                ),
+                (ObjectId::Cup, on_dresser(2.7)),
+                (ObjectId::Lid, on_dresser(3.0)),
+            ],
+            ..base
+        },
+        TaskId::BringTowel => SimConfig {
+            base: BasePose::new(2.3, 3.5, PI),
+            ..base
+        },
+        TaskId::AquariumPhoto => SimConfig {
+            base: BasePose::new(3.3, 0.9, EAST),
+            joints: JointState {
+                lift_m: 0.6,
+                arm_m: 0.0,
+                wrist_yaw_rad: 0.0,
+                wrist_pitch_rad: 0.0,
+                wrist_roll_rad: 0.0,
+                ..JointState::default()
+            },
+            held: Some(ObjectId::Tablet),
+            ..base
+        },
+        TaskId::TurnOffLight => SimConfig {
+            base: BasePose::new(4.3, 2.7, NORTH),
+            ..base
+        },
+        TaskId::AdjustCurtains => SimConfig {
+            base: BasePose::new(1.2, 1.4, SOUTH),
+            ..base
+        },
+        TaskId::OpenDoor => SimConfig {
+            base: BasePose::new(4.2, 2.45, EAST),
+            door_angle_rad: 0.0,
+            ..base
+        },
+    }
+}
+
+fn drive(x_m: f64, y_m: f64, heading_rad: f64) -> Subgoal {
+    Subgoal::DriveTo(BaseTarget {
+        x_m,
+        y_m,
+        heading_rad,
+        tol_m: 0.03,
+        tol_rad: 0.03,
+    })
+}
+
+fn drive_precise(b: BasePose) -> Subgoal {
+    Subgoal::DriveTo(BaseTarget {
+        x_m: b.x_m,
+        y_m: b.y_m,
+        heading_rad: b.heading_rad,
+        tol_m: 0.01,
+        tol_rad: 0.01,
+    })
+}
+
+fn pose(
+    lift: Option<f64>,
+    arm: Option<f64>,
+    wrist: Option<[f64; 3]>,
+    gripper: Option<f64>,
+) -> Subgoal {
+    Subgoal::PoseArm(ArmTarget {
+        lift_m: lift.map(|l| l.clamp(0.0, 1.1)),
+        arm_m: arm.map(|a| a.clamp(0.0, 0.52)),
+        wrist_yaw_rad: wrist.map(|w| w[0]),
+        wrist_pitch_rad: wrist.map(|w| w[1]),
+        wrist_roll_rad: wrist.map(|w| w[2]),
+        gripper_m: gripper,
+        tol_m: 0.01,
+        tol_rad: 0.03,
+    })
+}
+
+fn reach(
+    point: Vector3<f64>,
+    tool: Tool,
+    wrist: [f64; 3],
+    tol_m: f64,
+    purpose: Purpose,
+) -> Subgoal {
+    Subgoal::ReachPoint {
+        point: [point.x, point.y, point.z],
+        tool,
+        tol_m,
+        wrist_rad: wrist,
+        purpose,
+    }
+}
+
+/// Base pose and lift for a gripper point to reach `point` with the arm out by `arm_m`.
+fn approach(
+    heading: f64,
+    arm_m: f64,
+    wrist: [f64; 3],
+    p_g: Vector3<f64>,
+    point: Vector3<f64>,
+) -> (BasePose, f64) {
+    let b = kinematics::base_for_point(heading, arm_m, wrist[0], wrist[1], wrist[2], p_g, point);
+    let (lift, _, _) = kinematics::arm_for_point(&b, wrist[0], wrist[1], wrist[2], p_g, point);
+    (b, lift)
+}
+
+fn object_centre(sim: &SimRobot, id: ObjectId) -> Vector3<f64> {
+    sim.object_pose(id)
+        .map(|p| p.translation.vector)
+        .unwrap_or_else(|| {
+            let p = id.default_place();
+            Vector3::new(p.x_m, p.y_m, p.surface_m + id.spec().shape.height_m() / 2.0)
+        })
+}
+
+/// Side grasp of an upright object from the east side of the side table (facing south), or any
+/// heading: ready pose, approach, reach, close.
+fn side_grasp(
+    sim: &SimRobot,
+    id: ObjectId,
+    heading: f64,
+    arm_m: f64,
+    back_m: Option<f64>,
+) -> Vec<Subgoal> {
+    let c = object_centre(sim, id);
+    let (b, lift) = approach(heading, arm_m, OUT, grasp_g(), c);
+    let mut p = vec![pose(Some(lift + 0.02), Some(0.0), Some(OUT), Some(OPEN_M))];
+    p.extend(back_m.map(|m| behind(&b, m)));
+    p.extend([
+        drive_precise(b),
+        reach(c, Tool::GraspCentre, OUT, 0.01, Purpose::Reach),
+        Subgoal::Grasp { object: Some(id) },
+    ]);
+    p
+}
+
+/// Grasp from above (wrist pointing down), the fingertips `below_m` under `top`.
+fn top_grasp(
+    top: Vector3<f64>,
+    id: Option<ObjectId>,
+    heading: f64,
+    arm_m: f64,
+    below_m: f64,
+    back_m: Option<f64>,
+) -> Vec<Subgoal> {
+    let tip = Vector3::new(FINGER_END_M, 0.0, 0.0);
+    let target = top - Vector3::new(0.0, 0.0, below_m);
+    let (b, lift) = approach(heading, arm_m, DOWN, tip, target);
+    let mut p = vec![pose(Some(lift + 0.1), Some(0.0), Some(DOWN), Some(OPEN_M))];
+    p.extend(back_m.map(|m| behind(&b, m)));
+    p.extend([
+        drive_precise(b),
+        reach(
+            target + Vector3::new(0.0, 0.0, 0.04),
+            Tool::Fingertips,
+            DOWN,
+            0.01,
+            Purpose::Reach,
+        ),
+        reach(target, Tool::Fingertips, DOWN, 0.008, Purpose::Reach),
+        Subgoal::Grasp { object: id },
+    ]);
+    p
+}
+
+/// The base pose a plan drives to precisely first (after its ready pose and waypoint).
+fn first_precise(p: &[Subgoal]) -> BasePose {
+    p.iter()
+        .find_map(|g| match g {
+            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => {
+                Some(BasePose::new(b.x_m, b.y_m, b.heading_rad))
+            }
+            _ => None,
+        })
+        .unwrap_or_default()
+}
+
+/// From the side table's east side to in front of the user's face (facing south), the held
+/// thing raised. Straight legs only: south, west, south.
+fn to_user(face_base: &BasePose, from_x_m: f64) -> Vec<Subgoal> {
+    vec![
+        drive(from_x_m, 1.9, SOUTH),
+        drive(face_base.x_m, 1.9, SOUTH),
+        drive_precise(BasePose::new(face_base.x_m, face_base.y_m, SOUTH)),
+    ]
+}
+
+/// The plan of a task for the scene as it is now.
+pub fn plan(id: TaskId, sim: &SimRobot) -> Vec<Subgoal> {
+    let straw_g = Vector3::new(
+        GRASP_CENTRE_X_M + home::CUP_STRAW_TIP[0],
+        0.0,
+        home::CUP_STRAW_TIP[2],
+    );
+    match id {
+        TaskId::DrinkFromCup => {
+            let mut p = side_grasp(sim, ObjectId::Cup, SOUTH, 0.4, Some(0.6));
+            let from_x = first_precise(&p).x_m;
+            let mouth = Vector3::from(home::USER_MOUTH);
+            let (mb, _) = approach(SOUTH, 0.5, OUT, straw_g, mouth);
+            p.push(pose(Some(1.0), Some(0.0), None, None));
+            p.extend(to_user(&mb, from_x));
+            p.push(reach(mouth, Tool::STRAW_TIP, OUT, 0.01, Purpose::Reach));
+            p
+        }
+        TaskId::LidOnCup => {
+            let lid = object_centre(sim, ObjectId::Lid);
+            let cup = object_centre(sim, ObjectId::Cup);
+            let lid_top = lid + Vector3::new(0.0, 0.0, 0.006);
+            let mut p = top_grasp(
+                lid_top,
+                Some(ObjectId::Lid),
+                EAST,
+                arm_from_north(lid.y),
+                0.007,
+                None,
+            );
+            let cup_top = cup.z + 0.06;
+            let above = Vector3::new(cup.x, cup.y, cup_top + 0.006 + 0.006);
+            let tip = Vector3::new(FINGER_END_M - 0.002, 0.0, 0.0);
+            let (cb, _) = approach(EAST, arm_from_north(cup.y), DOWN, tip, above);
+            let held = Tool::Held([0.0; 3]);
+            p.push(reach(
+                lid + Vector3::new(0.0, 0.0, 0.12),
+                held,
+                DOWN,
+                0.02,
+                Purpose::Reach,
+            ));
+            p.push(drive_precise(cb));
+            p.push(reach(
+                above + Vector3::new(0.0, 0.0, 0.05),
+                held,
+                DOWN,
+                0.01,
+                Purpose::Reach,
+            ));
+            p.push(reach(above, held, DOWN, 0.004, Purpose::Reach));
+            p.push(Subgoal::Release);
+            p.push(reach(
+                above + Vector3::new(0.0, 0.0, 0.1),
+                Tool::Fingertips,
+                DOWN,
+                0.03,
+                Purpose::Reach,
+            ));
+            p
+        }
+        TaskId::ScratchShoulder => {
+            let s = Vector3::from(home::USER_LEFT_SHOULDER);
+            let tip = Vector3::new(FINGER_END_M, 0.0, 0.0);
+            let (b, lift) = approach(EAST, 0.15, OUT, tip, s);
+            vec![
+                pose(Some(lift + 0.05), Some(0.0), Some(OUT), Some(0.0)),
+                drive_precise(b),
+                reach(s, Tool::Fingertips, OUT, 0.02, Purpose::Reach),
+                reach(
+                    s + Vector3::new(0.03, 0.0, 0.0),
+                    Tool::Fingertips,
+                    OUT,
+                    0.01,
+                    Purpose::Rub,
+                ),
+                reach(
+                    s - Vector3::new(0.03, 0.0, 0.0),
+                    Tool::Fingertips,
+                    OUT,
+                    0.01,
+                    Purpose::Rub,
+                ),
+                reach(
+                    s + Vector3::new(0.03, 0.0, 0.0),
+                    Tool::Fingertips,
+                    OUT,
+                    0.01,
+                    Purpose::Rub,
+                ),
+            ]
+        }
+        TaskId::TowelWipeTable => {
+            // The towel hangs flat below the fingertips; its bottom is 2 cm below its centre.
+            let bottom = Tool::Held([0.0, 0.0, 0.02]);
+            let h = home::SIDE_TABLE_TOP_M + 0.012;
+            let tool_g = Vector3::new(0.19 + 0.04, 0.0, 0.0);
+            let mut order: Vec<[f64; 2]> = home::TAPE_PIECES.to_vec();
+            order.sort_by(|a, b| b[0].total_cmp(&a[0]).then(a[1].total_cmp(&b[1])));
+            let mut p = vec![pose(Some(0.75), Some(0.0), Some(DOWN), None)];
+            for t in order {
+                let pt = Vector3::new(t[0], t[1], h);
+                let (b, _) = approach(EAST, arm_from_north(t[1]), DOWN, tool_g, pt);
+                p.push(reach(
+                    pt + Vector3::new(0.0, 0.0, 0.05),
+                    bottom,
+                    DOWN,
+                    0.03,
+                    Purpose::Reach,
+                ));
+                p.push(drive_precise(b));
+                p.push(reach(
+                    pt + Vector3::new(0.0, 0.0, 0.03),
+                    bottom,
+                    DOWN,
+                    0.02,
+                    Purpose::Reach,
+                ));
+                p.push(reach(pt, bottom, DOWN, 0.01, Purpose::Sweep));
+            }
+            p
+        }
+        TaskId::EnergyDrinkKitchen => {
+            let can = object_centre(sim, ObjectId::EnergyDrink);
+            let (b, lift) = approach(NORTH, 0.1, OUT, grasp_g(), can);
+            vec![
+                pose(Some(0.3), Some(0.0), Some([3.0, -0.52, 0.0]), Some(0.0)),
+                drive(5.75, 2.45, EAST),
+                drive(5.75, 3.5, NORTH),
+                drive(7.3, 3.5, EAST),
+                drive(7.3, b.y_m + 0.4, SOUTH),
+                pose(Some(lift + 0.02), Some(0.0), Some(OUT), Some(OPEN_M)),
+                drive_precise(b),
+                reach(can, Tool::GraspCentre, OUT, 0.01, Purpose::Reach),
+                Subgoal::Grasp {
+                    object: Some(ObjectId::EnergyDrink),
+                },
+                pose(Some(lift + 0.12), None, None, None),
+            ]
+        }
+        TaskId::TowelWipeFace => {
+            let towel = object_centre(sim, ObjectId::SmallTowel);
+            let top = towel + Vector3::new(0.0, 0.0, 0.02);
+            let mut p = top_grasp(top, Some(ObjectId::SmallTowel), SOUTH, 0.4, 0.01, Some(0.6));
+            let from_x = first_precise(&p).x_m;
+            let face = Vector3::from(home::USER_FACE);
+            let up = [0.0, 0.45, 0.0];
+            // The towel ends up about 0.23 m beyond the pitch axis along the fingers.
+            let (fb, _) = approach(SOUTH, 0.48, up, Vector3::new(0.23, 0.0, 0.0), face);
+            p.push(pose(Some(1.0), Some(0.0), Some(up), None));
+            p.extend(to_user(&fb, from_x));
+            let centre = Tool::Held([0.0; 3]);
+            p.push(reach(face, centre, up, 0.03, Purpose::Reach));
+            p.push(reach(
+                face + Vector3::new(0.0, 0.04, 0.0),
+                centre,
+                up,
+                0.015,
+                Purpose::Rub,
+            ));
+            p.push(reach(
+                face - Vector3::new(0.0, 0.04, 0.0),
+                centre,
+                up,
+                0.015,
+                Purpose::Rub,
+            ));
+            p
+        }
+        TaskId::BringTowel => {
+            let towel = object_centre(sim, ObjectId::LargeTowel);
+            let top = towel + Vector3::new(0.0, 0.0, 0.04);
+            // From the bed's east side, coming in reverse from the south.
+            let mut p = top_grasp(
+                top,
+                Some(ObjectId::LargeTowel),
+                SOUTH,
+                0.5,
+                0.01,
+                Some(-1.0),
+            );
+            let b = first_precise(&p);
+            let hand = Vector3::from(home::USER_HANDOVER);
+            let (hb, _) = approach(SOUTH, 0.5, DOWN, Vector3::new(0.27, 0.0, 0.0), hand);
+            // Carried folded back over the base, around the side table's north side.
+            let carry = [PI, -1.57, 0.0];
+            p.extend([
+                pose(Some(0.95), Some(0.0), None, None),
+                pose(None, None, Some(carry), None),
+                drive(b.x_m, NORTH_SIDE_Y_M, SOUTH),
+                drive(3.9, NORTH_SIDE_Y_M, EAST),
+                drive(3.9, 1.9, SOUTH),
+                drive(hb.x_m, 1.9, SOUTH),
+                drive_precise(hb),
+                pose(None, None, Some(DOWN), None),
+                reach(hand, Tool::Held([0.0; 3]), DOWN, 0.05, Purpose::Reach),
+            ]);
+            p
+        }
+        TaskId::AquariumPhoto => {
+            // With the wrist rolled over, the tablet's camera looks along the gripper's +y,
+            // which points at (heading + yaw); aim from where the tablet will be.
+            let st = sim.link_poses();
+            let base = sim_base(sim);
+            let aq = home::aquarium_centre();
+            let mut yaw = 0.0;
+            let mut lift = 0.6;
+            for _ in 0..3 {
+                let j = JointState {
+                    lift_m: lift,
+                    arm_m: 0.1,
+                    wrist_yaw_rad: yaw,
+                    wrist_pitch_rad: 0.0,
+                    wrist_roll_rad: 3.1,
+                    ..JointState::default()
+                };
+                let poses = kinematics::forward(&base, &j);
+                let tab = poses.gripper * nalgebra::Point3::new(0.2, 0.0, 0.0);
+                let to = aq - tab.coords;
+                yaw = (to.y.atan2(to.x) - base.heading_rad).clamp(-1.75, 4.0);
+                lift = (lift + (aq.z - tab.z)).clamp(0.0, 1.1);
+            }
+            let _ = st;
+            vec![pose(Some(lift), Some(0.1), Some([yaw, 0.0, 3.1]), None)]
+        }
+        TaskId::TurnOffLight => {
+            let press = Vector3::new(4.925, 3.2, 1.10);
+            let tip = Vector3::new(FINGER_END_M, 0.0, 0.0);
+            let (b, lift) = approach(NORTH, 0.2, OUT, tip, press);
+            vec![
+                pose(Some(lift), Some(0.0), Some(OUT), Some(0.0)),
+                drive_precise(b),
+                reach(press, Tool::Fingertips, OUT, 0.008, Purpose::Press),
+            ]
+        }
+        TaskId::AdjustCurtains => {
+            let edge = sim.home().curtain_edge_y_m;
+            let handle = Vector3::new(home::CURTAIN_RAIL_X_M, edge, 1.1);
+            let (b, lift) = approach(SOUTH, 0.1, OUT, grasp_g(), handle);
+            vec![
+                pose(Some(lift), Some(0.0), Some(OUT), Some(OPEN_M)),
+                drive_precise(b),
+                reach(handle, Tool::GraspCentre, OUT, 0.01, Purpose::Reach),
+                Subgoal::Grasp { object: None },
+                drive(b.x_m, b.y_m - 0.25, SOUTH),
+            ]
+        }
+        TaskId::OpenDoor => vec![
+            pose(Some(0.3), Some(0.0), None, None),
+            drive(5.75, 2.45, EAST),
+        ],
+    }
+}
+
+fn sim_base(sim: &SimRobot) -> BasePose {
+    use crate::robot::Robot;
+    sim.state().base
+}
