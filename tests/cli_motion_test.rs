@@ -218,3 +218,91 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     got.sort();
     assert_eq!(got, want, "{out}");
 }
+
+/// Live control through the binary: a scripted task trial decoded by the centroid baseline on
+/// the simulated sleeves, printed as the JSON and stored; bad input named.
+#[test]
+fn a_headless_live_trial_is_printed_and_stored() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    bin(d)
+        .args(["user", "create", "--id", "P01", "--template"])
+        .arg(repo("profiles/demo.toml"))
+        .assert()
+        .success();
+    let e = fails(bin(d).args(["live", "--user", "P01", "--task", "make-tea", "--headless"]));
+    assert!(
+        e.contains("unknown task") && e.contains("drink-from-cup") && e.contains("open-door"),
+        "{e}"
+    );
+    let e = fails(bin(d).args([
+        "live",
+        "--user",
+        "P01",
+        "--task",
+        "open-door",
+        "--headless",
+        "--time-limit-s=-3",
+    ]));
+    assert!(e.contains("--time-limit-s -3"), "{e}");
+    let list = ok(bin(d).args(["live", "--user", "P01", "--task", "list"]));
+    assert_eq!(list.lines().count(), 11, "{list}");
+
+    let quick_args = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
+    ok(bin(d)
+        .args(["collect", "--user", "P01", "--protocol"])
+        .arg(quick(d, "mvc.toml", 1, 1))
+        .args(quick_args));
+    ok(bin(d)
+        .args(["collect", "--user", "P01", "--protocol"])
+        .arg(quick(d, "daily-calibration.toml", 2, 2))
+        .args(quick_args));
+    let json = ok(bin(d).args([
+        "live",
+        "--user",
+        "P01",
+        "--task",
+        "open-door",
+        "--headless",
+        "--pilot",
+        "scripted",
+        "--day",
+        DAY,
+        "--classifier",
+        "centroid",
+        "--time-limit-s",
+        "30",
+        "--format",
+        "json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&json).expect(&json);
+    for key in [
+        "task",
+        "completed",
+        "time_s",
+        "mode_switches",
+        "switching_time_s",
+        "collisions",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing: {json}");
+    }
+    assert_eq!(v["task"], "open-door");
+    let t = v["time_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t <= 30.0 + 0.05, "{json}");
+    if v["completed"] == false {
+        assert!(v["ended_by"].as_str().unwrap().contains("time limit"), "{json}");
+    }
+    // the scripted pilot moved the robot through the decoder: commands were issued
+    assert!(v["commands"].as_u64().unwrap() > 0, "{json}");
+
+    // stored with every command
+    let store = myoteleop::store::Store::open(&d.join("data").join("myoteleop.db")).unwrap();
+    let trials = store.task_trials("P01", None).unwrap();
+    assert_eq!(trials.len(), 1);
+    let r = &trials[0];
+    assert_eq!(r.commands.len() as u64, v["commands"].as_u64().unwrap());
+    assert_eq!(r.mode_changes.len() as u32, r.mode_switches);
+    for c in &r.commands {
+        assert!(c.until_ms - c.at_ms <= 100.0 + 1e-6, "rate-limited slot: {c:?}");
+    }
+}
