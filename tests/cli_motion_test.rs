@@ -290,7 +290,10 @@ fn a_headless_live_trial_is_printed_and_stored() {
     let t = v["time_s"].as_f64().unwrap();
     assert!(t > 0.0 && t <= 30.0 + 0.05, "{json}");
     if v["completed"] == false {
-        assert!(v["ended_by"].as_str().unwrap().contains("time limit"), "{json}");
+        assert!(
+            v["ended_by"].as_str().unwrap().contains("time limit"),
+            "{json}"
+        );
     }
     // the scripted pilot moved the robot through the decoder: commands were issued
     assert!(v["commands"].as_u64().unwrap() > 0, "{json}");
@@ -303,6 +306,9 @@ fn a_headless_live_trial_is_printed_and_stored() {
     assert_eq!(r.commands.len() as u64, v["commands"].as_u64().unwrap());
     assert_eq!(r.mode_changes.len() as u32, r.mode_switches);
     for c in &r.commands {
-        assert!(c.until_ms - c.at_ms <= 100.0 + 1e-6, "rate-limited slot: {c:?}");
+        assert!(
+            c.until_ms - c.at_ms <= 100.0 + 1e-6,
+            "rate-limited slot: {c:?}"
+        );
     }
 }

@@ -14,6 +14,18 @@ pub enum BenchCommand {
     Train(TrainArgs),
     /// Latency of one window's eval-mode prediction (batch 1).
     Infer(InferArgs),
+    /// Live decoder latency: a window's last sample to its robot command, both arms, one core.
+    Decoder(DecoderArgs),
+}
+
+/// Options of `bench decoder`.
+#[derive(Debug, Clone, Args)]
+pub struct DecoderArgs {
+    /// Strides timed (40 ms of stream each).
+    #[arg(long, default_value_t = 2000)]
+    pub strides: usize,
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
 }
 
 /// Options of `bench train`.
@@ -69,6 +81,21 @@ pub fn run(c: &BenchCommand) -> anyhow::Result<()> {
                     println!("  median   {:.0} µs", r.median_us);
                     println!("  p99      {:.0} µs", r.p99_us);
                     println!("  mean     {:.0} µs", r.mean_us);
+                }
+            }
+        }
+        BenchCommand::Decoder(a) => {
+            let r = crate::live::bench::decoder_latency(a.strides)?;
+            match a.format {
+                OutputFormat::Json => println!("{}", serde_json::to_string(&r)?),
+                OutputFormat::Table => {
+                    println!(
+                        "live decoder, window's last sample → robot command, both arms, one core ({} strides, {} commands)",
+                        r.strides, r.commands
+                    );
+                    println!("  median   {:.0} µs", r.median_us);
+                    println!("  p99      {:.0} µs", r.p99_us);
+                    println!("  max      {:.0} µs", r.max_us);
                 }
             }
         }

@@ -78,7 +78,10 @@ mod tests {
         assert_eq!(c.get(Dof::Arm), Some(0.08));
         assert_eq!(c.get(Dof::Lift), None);
         for dof in Dof::ALL {
-            assert!(s.of(dof) <= dof.limits().max_vel, "{dof:?} within Stretch's limit");
+            assert!(
+                s.of(dof) <= dof.limits().max_vel,
+                "{dof:?} within Stretch's limit"
+            );
         }
     }
 }

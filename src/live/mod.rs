@@ -18,6 +18,7 @@
 //! time is the stream's sample clock and everything runs as fast as the machine allows,
 //! deterministic from the seeds).
 
+pub mod bench;
 pub mod runner;
 pub mod snapshot;
 

@@ -10,9 +10,7 @@ use std::time::{Duration, Instant};
 use chrono::NaiveDate;
 
 use crate::clock::Clock;
-use crate::control::{
-    ArmDecision, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
-};
+use crate::control::{ArmDecision, ControlOutput, Controller, Decoder, MotionSpeeds, Operator};
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
 use crate::robot::{CameraId, Robot, SimRobot, drawing};
@@ -115,7 +113,9 @@ impl LiveRunner {
         let handle = std::thread::Builder::new()
             .name("control".into())
             .spawn(move || run(prepared, rx, sink))
-            .map_err(|e| LiveError::Precondition(format!("cannot start the control thread: {e}")))?;
+            .map_err(|e| {
+                LiveError::Precondition(format!("cannot start the control thread: {e}"))
+            })?;
         Ok(LiveRunner {
             commands: tx,
             handle: Some(handle),
@@ -179,12 +179,7 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
         &mut setup.classifiers.per_arm,
         &user.stability,
     )?;
-    let controller = Controller::new(
-        user.mapping.clone(),
-        &user.stability,
-        &user.vocabulary,
-        0.0,
-    )?;
+    let controller = Controller::new(user.mapping.clone(), &user.stability, &user.vocabulary, 0.0)?;
     let robot = setup.task.start()?;
     Ok(Prepared {
         setup,
@@ -232,7 +227,9 @@ fn spawn_decoder(
                         })
                     }
                     AcquisitionEvent::Ended(_) => DecoderMsg::Ended("the stream ended".into()),
-                    AcquisitionEvent::Failed(r) => DecoderMsg::Ended(format!("the stream failed: {r}")),
+                    AcquisitionEvent::Failed(r) => {
+                        DecoderMsg::Ended(format!("the stream failed: {r}"))
+                    }
                     _ => continue,
                 };
                 let end = matches!(msg, DecoderMsg::Ended(_));
@@ -349,6 +346,7 @@ fn run_inner(
     let mut last_decision_ms = 0.0;
     let mut now_ms = 0.0;
     let mut listening = true;
+    let mut next_log_ms = 0.0;
     let ended_by: Option<String> = loop {
         let msg = match p.setup.time {
             TimeBase::Lockstep => dec_rx.recv().ok(),
@@ -417,8 +415,9 @@ fn run_inner(
             );
         }
         if let (Some(s), Some(tp)) = (&stride, pilot.as_ref())
-            && (s.t_ms / 40.0).round() as u64 % 25 == 0
+            && now_ms >= next_log_ms
         {
+            next_log_ms = now_ms + 1000.0;
             let st = p.robot.state();
             tracing::debug!(
                 t_s = now_ms / 1000.0,

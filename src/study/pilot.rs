@@ -20,8 +20,8 @@ use rand_distr::{Distribution, LogNormal, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::control::{Mode, ModeMapping, Motion};
-use crate::robot::Dof;
 use crate::gesture::Gesture;
+use crate::robot::Dof;
 use crate::signal::Arm;
 use crate::signal::sim::{ArmCommand, SimControl};
 

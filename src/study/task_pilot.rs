@@ -61,9 +61,7 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
             })
         })
         .collect();
-    goals.sort_by(|a, b| {
-        (b.error.abs() / b.tolerance).total_cmp(&(a.error.abs() / a.tolerance))
-    });
+    goals.sort_by(|a, b| (b.error.abs() / b.tolerance).total_cmp(&(a.error.abs() / a.tolerance)));
     goals
 }
 
