@@ -342,7 +342,7 @@ impl SimRobot {
             let depth = self.scene.penetration(
                 &poses.poses[i],
                 link.half_extents_m(),
-                |info: &ColliderInfo| info.kind.blocks_robot() && !(info.kind == Kind::Floor && !m),
+                |info: &ColliderInfo| (m || info.kind != Kind::Floor) && info.kind.blocks_robot(),
             );
             if m {
                 d.manip = d.manip.max(depth);
@@ -350,17 +350,17 @@ impl SimRobot {
                 d.base = d.base.max(depth);
             }
         }
-        if manip && let Some((id, pose)) = self.held_pose(&poses) {
-            if let Some(o) = self.scene.object(id)
-                && let Some(co) = self.scene.world.colliders.get(o.collider)
-            {
-                let shape = co.shape();
-                let local = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
-                let pos = scene::to_pose(&pose) * local;
-                d.held = self
-                    .scene
-                    .penetration_shape(&pos, shape, |info: &ColliderInfo| info.kind.blocks_robot());
-            }
+        if manip
+            && let Some((id, pose)) = self.held_pose(&poses)
+            && let Some(o) = self.scene.object(id)
+            && let Some(co) = self.scene.world.colliders.get(o.collider)
+        {
+            let shape = co.shape();
+            let local = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+            let pos = scene::to_pose(&pose) * local;
+            d.held = self
+                .scene
+                .penetration_shape(&pos, shape, |info: &ColliderInfo| info.kind.blocks_robot());
         }
         d
     }

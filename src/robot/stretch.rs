@@ -100,7 +100,8 @@ pub const CAP_ARM_ABOVE_M: f64 = 0.03;
 const HALF_SEP: f64 = WHEEL_SEPARATION_M / 2.0;
 
 /// Per-DOF limits, indexed by [`Dof::index`]. The base's angular limits follow from the wheel
-/// speed limit: ω = v_wheel / (separation / 2).
+/// speed limit: ω = v_wheel / (separation / 2). Roll's ±3.14 is the published range, not π.
+#[allow(clippy::approx_constant)]
 pub const LIMITS: [JointLimits; 8] = [
     JointLimits {
         range: None,
