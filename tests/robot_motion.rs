@@ -171,21 +171,36 @@ fn lidar_measures_the_wall_ahead() {
 #[test]
 fn head_camera_sees_the_wall_at_its_depth() {
     let s = facing_east_wall(4.2);
-    let img = s.render_depth(CameraId::Head, 80, 40).unwrap();
+    let (w, h) = (80, 40);
+    let img = s.render_depth(CameraId::Head, w, h).unwrap();
     let cam = s.link_poses().head_camera;
-    // The centre of the image looks along the camera's x axis.
-    let axis = cam.rotation * Vector3::x();
-    let mut best = None;
-    for y in 0..40 {
-        for x in 0..80 {
-            let (d, hit) = img.at(x, y).unwrap();
-            if hit.map(|h| h.kind) == Some(Kind::Wall) {
-                best = Some(d);
+    let (hfov, vfov) = CameraId::Head.fov_rad();
+    let o = cam.translation.vector;
+    let mut checked = 0;
+    for row in 0..h {
+        for col in 0..w {
+            let (d, hit) = img.at(col, row).unwrap();
+            if hit.map(|h| h.kind) != Some(Kind::Wall) {
+                continue;
+            }
+            // The pixel's ray, as the camera model defines it, meets the wall plane x = 4.95.
+            let u = 1.0 - 2.0 * (col as f64 + 0.5) / w as f64;
+            let v = 1.0 - 2.0 * (row as f64 + 0.5) / h as f64;
+            let d_cam = Vector3::new(1.0, u * (hfov / 2.0).tan(), v * (vfov / 2.0).tan());
+            let dir = cam.rotation * d_cam;
+            let t = (4.95 - o.x) / dir.x;
+            let hit_point = o + dir * t;
+            if hit_point.y > 2.95 && hit_point.y < 4.9 && hit_point.z < 2.3 {
+                // Depth along the optical axis is t (d_cam has unit x).
+                assert!(
+                    (d as f64 - t).abs() < 0.01,
+                    "pixel ({col}, {row}): {d} vs {t}"
+                );
+                checked += 1;
             }
         }
     }
-    assert!(best.is_some(), "no wall pixel");
-    let _ = axis;
+    assert!(checked > 100, "only {checked} wall pixels checked");
 }
 
 /// The pose from which the grasp centre is at the cup with the arm at 0.25 m, facing south.
@@ -286,4 +301,32 @@ fn same_seed_same_run_other_seed_other_placement() {
     assert_eq!(ca, cb);
     let (_, cc) = run(8);
     assert_ne!(ca.translation, cc.translation);
+}
+
+#[test]
+fn the_arm_is_stopped_by_a_wall_and_counts_one_collision() {
+    // Facing north 0.65 m from the bedroom's east wall: the arm reaches east, into it.
+    let mut s = sim_at(
+        BasePose::new(4.3, 3.6, std::f64::consts::FRAC_PI_2),
+        JointState {
+            lift_m: 0.8,
+            arm_m: 0.0,
+            wrist_yaw_rad: 0.0,
+            wrist_pitch_rad: 0.0,
+            wrist_roll_rad: 0.0,
+            ..JointState::default()
+        },
+    );
+    s.command(&JointCommand::new(5.0).with(Dof::Arm, 0.1))
+        .unwrap();
+    s.advance_to(5.0).unwrap();
+    let st = s.state();
+    // Fingertips at x = 4.3 + 0.19 (wrist) + arm + 0.24 (pitch-to-roll + fingers) = 4.95.
+    assert!(
+        (st.joints.arm_m - 0.22).abs() < 0.01,
+        "arm stopped at {}",
+        st.joints.arm_m
+    );
+    assert_eq!(st.collisions, 1);
+    assert!(!st.base_blocked);
 }

@@ -148,3 +148,34 @@ pub fn canonical_grip(id: ObjectId) -> Isometry3<f64> {
         _ => Isometry3::translation(super::kinematics::GRASP_CENTRE_X_M, 0.0, 0.0),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::kinematics::{self, BasePose, JointState};
+
+    #[test]
+    fn zone_is_as_wide_as_the_aperture_and_between_the_pads() {
+        let poses = kinematics::forward(&BasePose::default(), &JointState::default());
+        let (pose, half) = zone(&poses, 0.06);
+        assert!((half[1] - 0.03).abs() < 1e-12);
+        let centre_g = poses.gripper.inverse() * nalgebra::Point3::from(pose.translation.vector);
+        assert!((centre_g.x - (ZONE_X_M.0 + ZONE_X_M.1) / 2.0).abs() < 1e-9);
+        assert!(centre_g.y.abs() < 1e-9 && centre_g.z.abs() < 1e-9);
+    }
+
+    #[test]
+    fn boxes_overlap_test() {
+        let a = Isometry3::translation(0.0, 0.0, 0.0);
+        let b = Isometry3::translation(0.15, 0.0, 0.0);
+        assert!(boxes_intersect(&a, [0.1; 3], &b, [0.1; 3]));
+        assert!(!boxes_intersect(&a, [0.05; 3], &b, [0.05; 3]));
+    }
+
+    #[test]
+    fn every_object_fits_the_open_gripper() {
+        for id in ObjectId::ALL {
+            assert!(id.spec().grasp_width_m + CLOSE_MARGIN_M < 0.09, "{id:?}");
+        }
+    }
+}

@@ -462,3 +462,36 @@ pub const TAPE_PIECES: [[f64; 2]; 5] = [
     [3.1, 2.65],
 ];
 pub const TAPE_HALF_M: [f64; 2] = [0.025, 0.01];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_user_and_tape_do_not_block_the_robot_walls_do() {
+        assert!(Kind::Wall.blocks_robot() && Kind::Furniture.blocks_robot());
+        assert!(
+            !Kind::User.blocks_robot() && !Kind::Tape.blocks_robot() && !Kind::Door.blocks_robot()
+        );
+    }
+
+    #[test]
+    fn objects_rest_on_their_surfaces_inside_the_house() {
+        for id in ObjectId::ALL {
+            let p = id.default_place();
+            assert!(
+                p.x_m > 0.05 && p.x_m < 9.95 && p.y_m > 0.05 && p.y_m < 4.95,
+                "{id:?}"
+            );
+            assert_eq!(ObjectId::parse(id.name()), Some(id));
+        }
+        for t in TAPE_PIECES {
+            assert!(
+                static_box("side-table")
+                    .unwrap()
+                    .aabb
+                    .contains(Vector3::new(t[0], t[1], 0.5))
+            );
+        }
+    }
+}
