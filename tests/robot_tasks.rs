@@ -71,3 +71,33 @@ fn names_parse_and_unknown_lists_all() {
         "{err}"
     );
 }
+
+#[test]
+fn suggested_velocities_follow_the_errors() {
+    use myoteleop::robot::Dof;
+    use myoteleop::robot::tasks::SUGGEST_GAIN;
+    for id in TaskId::ALL {
+        let task = Task::new(id, 3);
+        let sim = task.start().unwrap();
+        for g in task.plan(&sim).iter().take(3) {
+            let err = g.error(&sim);
+            let cmd = g.suggest(&sim, 0.1);
+            for dof in Dof::ALL {
+                let (Some(e), Some(v)) = (err[dof.index()], cmd.get(dof)) else {
+                    continue;
+                };
+                // Never moving away from the target; at most gain × error.
+                assert!(
+                    v * e >= 0.0,
+                    "{id} {} {dof:?}: v {v} against error {e}",
+                    g.kind()
+                );
+                assert!(
+                    v.abs() <= SUGGEST_GAIN[dof.index()] * e.abs() + 1e-9
+                        || matches!(dof, Dof::Gripper),
+                    "{id} {dof:?}: v {v}, error {e}"
+                );
+            }
+        }
+    }
+}

@@ -12,7 +12,8 @@ use super::RobotError;
 use super::sim::{SimConfig, SimRobot};
 
 pub use plan::{
-    ArmTarget, BaseTarget, FollowOutcome, PlanProgress, Purpose, Subgoal, Tool, follow_plan,
+    ArmTarget, BaseTarget, FollowOutcome, PlanProgress, Purpose, SUGGEST_GAIN, Subgoal, Tool,
+    follow_plan,
 };
 
 /// The tasks, named in kebab case.

@@ -128,6 +128,41 @@ fn p_gain(err: f64, k: f64, vmax: f64) -> f64 {
     (k * err).clamp(-vmax, vmax)
 }
 
+/// The proportional gain (1/s) [`Subgoal::suggest`] applies to each DOF's error from
+/// [`Subgoal::error`] before clamping (indexed by [`Dof::index`]).
+pub const SUGGEST_GAIN: [f64; 8] = [1.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 4.0];
+
+/// The base errors of a drive: (along the heading m, turn rad). Far from the goal: turn to
+/// face it (or its reverse when it is behind and close, or the final heading is about the
+/// current one), then drive; near it: turn to the final heading.
+fn drive_error(b: &BaseTarget, st: &RobotState) -> (f64, f64) {
+    let (dx, dy) = (b.x_m - st.base.x_m, b.y_m - st.base.y_m);
+    let d = (dx * dx + dy * dy).sqrt();
+    let h = st.base.heading_rad;
+    if d > b.tol_m * 0.5 {
+        let bearing = dy.atan2(dx);
+        let behind = wrap_pi(bearing - h).abs() > std::f64::consts::FRAC_PI_2;
+        let keep_heading = wrap_pi(b.heading_rad - h).abs() < std::f64::consts::FRAC_PI_2;
+        let reverse = behind && (d < 0.6 || keep_heading);
+        let facing = if reverse {
+            bearing + std::f64::consts::PI
+        } else {
+            bearing
+        };
+        let e = wrap_pi(facing - h);
+        let along = if e.abs() > 0.1 {
+            0.0
+        } else if reverse {
+            -d
+        } else {
+            d
+        };
+        (along, e)
+    } else {
+        (0.0, wrap_pi(b.heading_rad - h))
+    }
+}
+
 /// Velocities (lift, arm) towards targets: raising lifts first, lowering extends first, so the
 /// gripper clears table edges.
 fn lift_arm_command(st: &RobotState, lift: f64, arm: f64, tol: f64) -> (f64, f64) {
@@ -204,40 +239,74 @@ impl Subgoal {
         }
     }
 
+    /// The signed error per DOF (m or rad, indexed by [`Dof::index`]) that [`Self::suggest`]
+    /// acts on: target minus current; `None` for DOFs the subgoal leaves alone. For a drive it
+    /// is the turn towards the goal (or the final heading) and the distance along the heading
+    /// once facing it; for a reach, lift and arm from inverse kinematics at the current base
+    /// and the remaining offset along the base's heading. `suggest` is `SUGGEST_GAIN × error`,
+    /// clamped to moderate speeds and ordered (wrist first, lift before arm when rising).
+    pub fn error(&self, sim: &SimRobot) -> [Option<f64>; 8] {
+        let st = sim.state();
+        let j = &st.joints;
+        let mut e = [None; 8];
+        let mut set = |dof: Dof, target: Option<f64>, cur: f64| {
+            if let Some(t) = target {
+                e[dof.index()] = Some(t - cur);
+            }
+        };
+        match self {
+            Subgoal::DriveTo(b) => {
+                let (along, turn) = drive_error(b, &st);
+                set(Dof::BaseLinear, Some(along), 0.0);
+                set(Dof::BaseAngular, Some(turn), 0.0);
+            }
+            Subgoal::PoseArm(a) => {
+                set(Dof::Lift, a.lift_m, j.lift_m);
+                set(Dof::Arm, a.arm_m, j.arm_m);
+                set(Dof::WristYaw, a.wrist_yaw_rad, j.wrist_yaw_rad);
+                set(Dof::WristPitch, a.wrist_pitch_rad, j.wrist_pitch_rad);
+                set(Dof::WristRoll, a.wrist_roll_rad, j.wrist_roll_rad);
+                set(Dof::Gripper, a.gripper_m, j.gripper_m);
+            }
+            Subgoal::Grasp { .. } => set(Dof::Gripper, Some(0.0), j.gripper_m),
+            Subgoal::Release => set(Dof::Gripper, Some(0.09), j.gripper_m),
+            Subgoal::ReachPoint {
+                point,
+                tool,
+                wrist_rad,
+                ..
+            } => {
+                set(Dof::WristYaw, Some(wrist_rad[0]), j.wrist_yaw_rad);
+                set(Dof::WristPitch, Some(wrist_rad[1]), j.wrist_pitch_rad);
+                set(Dof::WristRoll, Some(wrist_rad[2]), j.wrist_roll_rad);
+                if let Some(p_g) = tool.in_gripper(sim) {
+                    let (lift, arm, lateral) = kinematics::arm_for_point(
+                        &st.base,
+                        wrist_rad[0],
+                        wrist_rad[1],
+                        wrist_rad[2],
+                        p_g,
+                        Vector3::from(*point),
+                    );
+                    set(Dof::Lift, Some(lift), j.lift_m);
+                    set(Dof::Arm, Some(arm), j.arm_m);
+                    set(Dof::BaseLinear, Some(lateral), 0.0);
+                }
+            }
+        }
+        e
+    }
+
     /// A velocity command towards the subgoal, valid until `until_s`.
     pub fn suggest(&self, sim: &SimRobot, until_s: f64) -> JointCommand {
         let st = sim.state();
         let mut cmd = JointCommand::new(until_s);
         match self {
             Subgoal::DriveTo(b) => {
-                let (dx, dy) = (b.x_m - st.base.x_m, b.y_m - st.base.y_m);
-                let d = (dx * dx + dy * dy).sqrt();
-                let h = st.base.heading_rad;
-                if d > b.tol_m * 0.5 {
-                    let bearing = dy.atan2(dx);
-                    // A goal behind the robot is reached in reverse when it is close or the
-                    // final heading is about the current one (no turning near furniture).
-                    let behind = wrap_pi(bearing - h).abs() > std::f64::consts::FRAC_PI_2;
-                    let keep_heading =
-                        wrap_pi(b.heading_rad - h).abs() < std::f64::consts::FRAC_PI_2;
-                    let reverse = behind && (d < 0.6 || keep_heading);
-                    let facing = if reverse {
-                        bearing + std::f64::consts::PI
-                    } else {
-                        bearing
-                    };
-                    let e = wrap_pi(facing - h);
-                    let w = p_gain(e, 2.0, 0.6);
-                    let v = if e.abs() > 0.1 {
-                        0.0
-                    } else {
-                        p_gain(d, 1.0, 0.25) * if reverse { -1.0 } else { 1.0 }
-                    };
-                    cmd = cmd.with(Dof::BaseLinear, v).with(Dof::BaseAngular, w);
-                } else {
-                    let e = wrap_pi(b.heading_rad - h);
-                    cmd = cmd.with(Dof::BaseAngular, p_gain(e, 2.0, 0.6));
-                }
+                let (along, turn) = drive_error(b, &st);
+                cmd = cmd
+                    .with(Dof::BaseLinear, p_gain(along, 1.0, 0.25))
+                    .with(Dof::BaseAngular, p_gain(turn, 2.0, 0.6));
             }
             Subgoal::PoseArm(a) => {
                 let j = &st.joints;
