@@ -14,8 +14,7 @@ use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::protocol::{CueEvent, Protocol};
 use crate::signal::acquisition::AcquisitionConfig;
 use crate::signal::open::{FileFormat, FileSpec, open_file};
-use crate::signal::prefetch::Prefetched;
-use crate::signal::sim::{Donning, SimControl, SimulatedSleeves, SleevesConfig};
+use crate::signal::sim::SimControl;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{SessionStatus, Store};
 use crate::study::FollowerConfig;
@@ -63,26 +62,12 @@ pub struct CollectArgs {
     pub format: Option<FileFormat>,
 }
 
-/// The simulated sleeves of `date`: the same seed and day give the same donning, so a Motion
-/// Test meets the electrode placement its classifier was trained on. Synthesis runs on its own
-/// thread, one 40 ms chunk ahead of processing.
 pub(crate) fn day_sleeves(
     seed: u64,
     date: chrono::NaiveDate,
     mains_hz: f64,
 ) -> anyhow::Result<(Box<dyn SignalSource>, SimControl)> {
-    let mut cfg = SleevesConfig::demo(seed);
-    cfg.mains_hz = mains_hz;
-    cfg.donning = Donning::random(
-        seed ^ date
-            .to_string()
-            .bytes()
-            .fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64)),
-    );
-    let s = SimulatedSleeves::new(cfg)?;
-    let control = s.control();
-    let s: Box<dyn SignalSource> = Box::new(Prefetched::new(Box::new(s), 160)?);
-    Ok((s, control))
+    Ok(crate::signal::sim::day_sleeves(seed, date, mains_hz)?)
 }
 
 pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {

@@ -4,7 +4,7 @@
 //! The defaults are teleoperation speeds for a novice gesture user, well inside Stretch 3's
 //! limits (`robot::stretch`): slow enough that a 0.3–0.5 s reaction plus the vote's release
 //! (≈ 0.25 s) overshoots by centimetres, not decimetres — base 0.15 m/s (Stretch's teleop ceiling
-//! is 0.3 m/s), turning 0.4 rad/s, lift and arm 0.08 m/s, wrist 0.6 rad/s, gripper 0.05 m/s.
+//! is 0.3 m/s), turning 0.4 rad/s, lift and arm 0.08 m/s, wrist 0.3 rad/s, gripper 0.05 m/s.
 
 use serde::{Deserialize, Serialize};
 
@@ -26,9 +26,9 @@ impl Default for MotionSpeeds {
             (Dof::BaseAngular, 0.4),
             (Dof::Lift, 0.08),
             (Dof::Arm, 0.08),
-            (Dof::WristYaw, 0.6),
-            (Dof::WristPitch, 0.6),
-            (Dof::WristRoll, 0.6),
+            (Dof::WristYaw, 0.3),
+            (Dof::WristPitch, 0.3),
+            (Dof::WristRoll, 0.3),
             (Dof::Gripper, 0.05),
         ] {
             per_dof[dof.index()] = v;

@@ -310,7 +310,10 @@ fn run_inner(
     let decoder_thread =
         spawn_decoder(decoder, acq_rx, dec_tx, fs, window_ms).map_err(|e| e.to_string())?;
 
+    let speeds = p.setup.speeds;
     let mut pilot = p.setup.pilot.take().map(|(control, cfg)| {
+        // the user has learned how fast each motion moves this robot
+        let cfg = PilotConfig { speeds, ..cfg };
         TaskPilot::new(ScriptedPilot::new(control, cfg), &p.setup.task, &p.robot)
     });
     let mut trial = Trial {
@@ -426,6 +429,7 @@ fn run_inner(
                 attempting = ?tp.pilot().attempting(),
                 decided = ?s.decisions.iter().map(|d| d.gesture.name()).collect::<Vec<_>>(),
                 subgoal = ?tp.current().map(|g| g.kind()),
+                error = ?tp.current().map(|g| g.error(&p.robot).map(|e| e.map(|v| (v * 1000.0).round() / 1000.0))),
                 progress = ?tp.progress(),
                 base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
                 lift_m = st.joints.lift_m,

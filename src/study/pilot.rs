@@ -10,8 +10,11 @@
 //!   hands (the mode chord) until the mode changes — or gives up after 1.5 s and retries.
 //! - Every change of intent takes a reaction time (log-normal, median 0.35 s, σ_ln 0.3, as the
 //!   cue follower) and passes through Rest (a person relaxes before attempting another gesture).
-//! - It stops early, anticipating its own reaction and the decoder's delay: it relaxes when the
-//!   remaining error is less than the distance the axis covers in `anticipation_s`.
+//! - Each attempt is a pulse planned from the distance and the speed the user has learned the
+//!   robot moves at (hold = distance ÷ speed, 0.35–6 s): the decoder's delays shift the motion's
+//!   start and end alike, so the motion is about the distance; after each pulse the user looks
+//!   again and corrects. While moving it also relaxes early when the remaining error is less than
+//!   the distance the axis covers in `anticipation_s` (reaction + the vote's release).
 //! - Mistakes: with `mistake_probability` a new attempt is another gesture of that arm, noticed
 //!   and corrected after a reaction time.
 
@@ -19,7 +22,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, LogNormal, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::control::{Mode, ModeMapping, Motion};
+use crate::control::{Mode, ModeMapping, Motion, MotionSpeeds};
 use crate::gesture::Gesture;
 use crate::robot::Dof;
 use crate::signal::Arm;
@@ -61,6 +64,8 @@ pub struct PilotConfig {
     pub mistake_probability: f64,
     /// How far ahead the pilot anticipates when stopping, s (reaction + the vote's release).
     pub anticipation_s: f64,
+    /// How fast the user has learned each motion moves the robot (plans pulse lengths).
+    pub speeds: MotionSpeeds,
     pub seed: u64,
 }
 
@@ -72,7 +77,8 @@ impl Default for PilotConfig {
             effort_pct: 25.0,
             effort_sd_frac: 0.12,
             mistake_probability: 0.05,
-            anticipation_s: 0.7,
+            anticipation_s: 1.0,
+            speeds: MotionSpeeds::default(),
             seed: 1,
         }
     }
@@ -96,7 +102,14 @@ pub struct ScriptedPilot {
     /// When the sleeves last went to rest.
     rest_since_s: f64,
     now_s: f64,
+    /// The planned end of the current pulse.
+    release_at_s: Option<f64>,
 }
+
+/// Shortest and longest planned hold of one attempt, s: shorter holds do not pass the vote;
+/// longer moves are re-planned from what the user sees after each.
+pub const MIN_PULSE_S: f64 = 0.35;
+pub const MAX_PULSE_S: f64 = 6.0;
 
 /// How long the pilot holds the mode chord without seeing the mode change before releasing.
 pub const CHORD_GIVE_UP_S: f64 = 1.5;
@@ -118,6 +131,7 @@ impl ScriptedPilot {
             chord_from: None,
             rest_since_s: 0.0,
             now_s: 0.0,
+            release_at_s: None,
         }
     }
 
@@ -202,11 +216,20 @@ impl ScriptedPilot {
             self.mistake_until_s = None;
             self.apply(Intent::Rest);
         }
+        if let Some(at) = self.release_at_s
+            && now_s >= at
+        {
+            // the planned end of a pulse: a motor plan, not a reaction to what is seen
+            self.release_at_s = None;
+            if matches!(self.attempting, Intent::Gesture { .. }) {
+                self.apply(Intent::Rest);
+            }
+        }
         if let Some((at, intent)) = self.pending
             && now_s >= at
         {
             self.pending = None;
-            self.start(now_s, intent, mode, mapping);
+            self.start(now_s, intent, mode, mapping, goals);
         }
         if self.pending.is_some() || self.mistake_until_s.is_some() {
             return;
@@ -225,7 +248,27 @@ impl ScriptedPilot {
         }
     }
 
-    fn start(&mut self, now_s: f64, intent: Intent, mode: Mode, mapping: &ModeMapping) {
+    fn start(
+        &mut self,
+        now_s: f64,
+        intent: Intent,
+        mode: Mode,
+        mapping: &ModeMapping,
+        goals: &[AxisGoal],
+    ) {
+        self.release_at_s = None;
+        if let Intent::Gesture { arm, gesture } = intent
+            && let Some(motion) = mapping.motion(mode, arm, gesture)
+            && let Some(g) = goals.iter().find(|g| g.axis == motion.axis().0)
+        {
+            // hold as long as the distance takes at the speed the user knows the robot moves:
+            // the decoder's delays shift the motion's start and end alike
+            let speed = self.config.speeds.of(g.axis);
+            if speed > 0.0 {
+                let hold = (g.error.abs() / speed).clamp(MIN_PULSE_S, MAX_PULSE_S);
+                self.release_at_s = Some(now_s + hold);
+            }
+        }
         match intent {
             Intent::Gesture { arm, gesture }
                 if self.rng.random_bool(self.config.mistake_probability) =>
@@ -420,6 +463,27 @@ mod tests {
         assert_eq!(
             p.wanted(Mode::ArmDrive, &m, &[goal(Dof::BaseLinear, 0.01)]),
             Intent::Rest
+        );
+    }
+
+    #[test]
+    fn an_attempt_is_a_pulse_as_long_as_the_distance_takes_at_the_learned_speed() {
+        let (mut p, control) = pilot();
+        // 0.3 m at the default 0.15 m/s: a 2 s hold, whatever the robot does meanwhile
+        let goals = [goal(Dof::BaseLinear, 0.3)];
+        let mut held = Vec::new();
+        for k in 0..400 {
+            let t = 0.01 * k as f64;
+            p.update(t, Mode::ArmDrive, &mapping(), &goals);
+            held.push((t, control.get(Arm::Left).gesture == Gesture::WristFlexion));
+        }
+        let first = held.iter().position(|(_, h)| *h).expect("an attempt");
+        let len = held[first..].iter().take_while(|(_, h)| *h).count();
+        let hold_s = 0.01 * len as f64;
+        assert!(
+            (hold_s - 2.0).abs() < 0.02,
+            "held {hold_s} s from {}",
+            held[first].0
         );
     }
 

@@ -2,10 +2,10 @@
 //! robot the way the user watches it, and turns the current subgoal into the quantities to bring
 //! to target ([`AxisGoal`]s) that [`ScriptedPilot`] chooses gestures for.
 //!
-//! What the pilot perceives: each subgoal's suggested velocity (`Subgoal::suggest`, a
-//! proportional controller towards the subgoal) read back as an error estimate — velocity ÷ that
-//! controller's gain — so "which way, and how far" comes from the plan, not from the pilot.
-//! Tolerances are a gesture user's (3 cm, 0.05 rad for the base; 1.5 cm for lift and arm;
+//! What the pilot perceives: each subgoal's signed error per DOF (`Subgoal::error`: for driving,
+//! the turn towards the target and then the distance along the heading), so "which way, and how
+//! far" comes from the plan, not from the pilot.
+//! Tolerances are a gesture user's (3 cm, 0.05 rad for the base; 2 cm for lift and arm;
 //! 0.08 rad for the wrist): coarser than the plan's autonomous tolerances, because a 100 ms
 //! command slot already moves the arm 8 mm. A subgoal is done when the plan says it is reached
 //! or when nothing is left outside the pilot's tolerances for half a second.
@@ -15,16 +15,6 @@ use crate::robot::tasks::{Subgoal, Task};
 use crate::robot::{Dof, Robot, SimRobot};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
-
-/// The gain `Subgoal::suggest` uses per DOF (velocity per unit of error).
-fn suggest_gain(dof: Dof) -> f64 {
-    match dof {
-        Dof::BaseLinear => 1.0,
-        Dof::BaseAngular | Dof::Lift | Dof::Arm => 2.0,
-        Dof::WristYaw | Dof::WristPitch | Dof::WristRoll => 3.0,
-        Dof::Gripper => 4.0,
-    }
-}
 
 /// A gesture user's precision per DOF (m or rad).
 pub fn pilot_tolerance(dof: Dof) -> f64 {
@@ -43,19 +33,25 @@ const SETTLE_S: f64 = 0.5;
 /// The pilot's goals for one subgoal now, largest (relative to its tolerance) first.
 pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     let state = sim.state();
-    let cmd = subgoal.suggest(sim, state.time_s + 0.1);
+    let mut error = subgoal.error(sim);
+    if let Subgoal::DriveTo(b) = subgoal {
+        let d = (b.x_m - state.base.x_m).hypot(b.y_m - state.base.y_m);
+        if d <= pilot_tolerance(Dof::BaseLinear) {
+            // there: only the final heading is left (the bearing to a point a few centimetres
+            // away means nothing)
+            error = [None; 8];
+            let turn = (b.heading_rad - state.base.heading_rad + std::f64::consts::PI)
+                .rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            error[Dof::BaseAngular.index()] = Some(turn);
+        }
+    }
     let mut goals: Vec<AxisGoal> = Dof::ALL
         .into_iter()
         .filter_map(|dof| {
-            let v = cmd.get(dof)?;
-            let error = match subgoal {
-                // closing on an object / opening until free: keep going until the plan says so
-                Subgoal::Grasp { .. } | Subgoal::Release if dof == Dof::Gripper => v.signum(),
-                _ => v / suggest_gain(dof),
-            };
             Some(AxisGoal {
                 axis: dof,
-                error,
+                error: error[dof.index()]?,
                 tolerance: pilot_tolerance(dof),
                 rate: state.velocity[dof.index()],
             })
