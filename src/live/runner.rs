@@ -460,9 +460,6 @@ fn run_inner(
     };
     // safety first: whatever ended the trial, the robot stops
     p.robot.stop();
-    drop(dec_rx);
-    acquisition.stop();
-    let _ = decoder_thread.join();
     let stats = p.controller.stats();
     let st = p.robot.state();
     trial.record.time_s = now_ms / 1000.0;
@@ -470,12 +467,15 @@ fn run_inner(
     trial.record.switching_time_s = stats.switching_time_ms / 1000.0;
     trial.record.collisions = st.collisions;
     trial.record.ended_by = ended_by;
-    p.setup
-        .store
-        .add_task_trial(&trial.record)
-        .map_err(|e| e.to_string())?;
-    sink(LiveUpdate::Ended(Box::new(trial.record)));
-    Ok(())
+    // stored before the threads are joined: a hung device must not lose the trial
+    let stored = p.setup.store.add_task_trial(&trial.record);
+    if stored.is_ok() {
+        sink(LiveUpdate::Ended(Box::new(trial.record)));
+    }
+    drop(dec_rx);
+    acquisition.stop();
+    let _ = decoder_thread.join();
+    stored.map_err(|e| e.to_string())
 }
 
 fn snapshot(

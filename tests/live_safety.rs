@@ -1,0 +1,155 @@
+//! Safety of a live session, through the public API: when the stream stalls (a lost device, a
+//! hung driver), no decision arrives and the watchdog stops the robot; the clinician's stop halts
+//! it at once; whatever ends the trial, it is stored with its stops.
+
+use std::collections::BTreeMap;
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use myoteleop::clock::SystemClock;
+use myoteleop::control::{ControlOutput, MotionSpeeds, Operator, StopReason};
+use myoteleop::gesture::Gesture;
+use myoteleop::learn::GestureClassifier;
+use myoteleop::learn::classifier_choice::BuiltClassifiers;
+use myoteleop::live::{LiveCommand, LiveRunner, LiveSetup, LiveUpdate, TimeBase};
+use myoteleop::profile::template::ProfileTemplate;
+use myoteleop::robot::tasks::{Task, TaskId};
+use myoteleop::signal::acquisition::AcquisitionConfig;
+use myoteleop::signal::{SignalError, SignalSource, StreamInfo};
+use myoteleop::store::{Store, User};
+
+/// Quiet two-sleeve frames for `ok_frames`, then a read that hangs (until released).
+struct StallingSource {
+    info: StreamInfo,
+    left: usize,
+    release: Arc<Mutex<bool>>,
+}
+
+impl SignalSource for StallingSource {
+    fn info(&self) -> &StreamInfo {
+        &self.info
+    }
+    fn read_frames(&mut self, out: &mut Vec<f32>, max_frames: usize) -> Result<usize, SignalError> {
+        if self.left == 0 {
+            // the device stopped answering
+            while !*self.release.lock().unwrap() {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            return Ok(0);
+        }
+        let n = max_frames.min(self.left);
+        self.left -= n;
+        out.extend(std::iter::repeat_n(2.0f32, n * 256));
+        Ok(n)
+    }
+}
+
+/// Rest, always and confidently.
+struct AlwaysRest(Vec<Gesture>);
+impl GestureClassifier for AlwaysRest {
+    fn classes(&self) -> &[Gesture] {
+        &self.0
+    }
+    fn probabilities(&self, _: &[f32], out: &mut [f32]) {
+        for (o, g) in out.iter_mut().zip(&self.0) {
+            *o = if *g == Gesture::Rest { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+#[test]
+fn a_stalled_stream_trips_the_watchdog_and_the_trial_is_stored_with_its_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("db")).unwrap();
+    let template = ProfileTemplate::builtin("demo").unwrap();
+    let user = User::from_template("P01", "P01", &template, "2026-12-16T00:00:00Z".into()).unwrap();
+    store.create_user(&user).unwrap();
+    let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
+    for (arm, classes) in &template.vocabulary {
+        per_arm.insert(*arm, Box::new(AlwaysRest(classes.clone())));
+    }
+    let release = Arc::new(Mutex::new(false));
+    let source = StallingSource {
+        info: StreamInfo {
+            sample_rate_hz: 4000.0,
+            n_channels: 256,
+            label: "stalls after 1 s".into(),
+        },
+        left: 4000,
+        release: release.clone(),
+    };
+    let (tx, rx) = mpsc::channel();
+    let runner = LiveRunner::start(
+        LiveSetup {
+            store,
+            user: "P01".into(),
+            date: "2026-12-16".parse().unwrap(),
+            source: Box::new(source),
+            pilot: None,
+            clock: Arc::new(SystemClock::new()),
+            time: TimeBase::Paced,
+            acquisition: AcquisitionConfig::default(),
+            classifiers: BuiltClassifiers {
+                per_arm,
+                description: BTreeMap::new(),
+            },
+            task: Task::new(TaskId::OpenDoor, 1),
+            time_limit_s: 60.0,
+            speeds: MotionSpeeds::default(),
+            snapshot_hz: 10.0,
+            cameras: None,
+        },
+        move |u| tx.send(u).is_ok(),
+    )
+    .expect("live session starts");
+    let start = Instant::now();
+    let mut watchdog = false;
+    let mut clinician = false;
+    let mut trial = None;
+    while start.elapsed() < Duration::from_secs(30) {
+        let Ok(u) = rx.recv_timeout(Duration::from_millis(100)) else {
+            continue;
+        };
+        match u {
+            LiveUpdate::Control(ControlOutput::Stop { reason, .. }) => match reason {
+                StopReason::Watchdog if !watchdog => {
+                    watchdog = true;
+                    runner.send(LiveCommand::Operator(Operator::Stop));
+                }
+                StopReason::Clinician => {
+                    clinician = true;
+                    // the device still hangs: ending the trial must store it all the same
+                    runner.send(LiveCommand::EndTrial);
+                }
+                _ => {}
+            },
+            LiveUpdate::Snapshot(s) if watchdog => {
+                assert!(s.decision_age_ms > s.decision_timeout_ms, "stalled: {s:?}");
+                assert!(!s.safety.name().is_empty());
+            }
+            LiveUpdate::Ended(r) => {
+                trial = Some(r);
+                break;
+            }
+            LiveUpdate::Failed(e) => panic!("{e}"),
+            _ => {}
+        }
+    }
+    // now the device answers again, so its thread can be joined
+    *release.lock().unwrap() = true;
+    runner.join();
+    assert!(
+        watchdog,
+        "the watchdog stopped the robot when decisions stopped"
+    );
+    assert!(clinician, "the clinician's stop was applied");
+    let r = trial.expect("the trial was stored");
+    assert!(!r.completed);
+    assert!(
+        r.ended_by.as_deref().unwrap_or("").contains("clinician"),
+        "{r:?}"
+    );
+    assert!(r.stops.iter().any(|s| s.reason == StopReason::Watchdog));
+    assert!(r.commands.is_empty(), "rest moves nothing");
+}
