@@ -19,3 +19,4 @@ pub mod signal;
 pub mod store;
 pub mod study;
 pub mod tui;
+pub mod worker;

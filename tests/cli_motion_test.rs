@@ -48,6 +48,17 @@ fn fails(cmd: &mut Command) -> String {
 }
 
 const DAY: &str = "2026-12-14";
+const QUICK_ARGS: [&str; 6] = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
+
+/// MVC and a short daily collection on DAY for user P01.
+fn calibrate(d: &Path) {
+    for (protocol, sets, reps) in [("mvc.toml", 1, 1), ("daily-calibration.toml", 2, 2)] {
+        ok(bin(d)
+            .args(["collect", "--user", "P01", "--protocol"])
+            .arg(quick(d, protocol, sets, reps))
+            .args(QUICK_ARGS));
+    }
+}
 
 #[test]
 fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
@@ -77,15 +88,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let e = fails(bin(d).args(["motion-test", "--user", "P01", "--classifier", "svm"]));
     assert!(e.contains("unknown classifier 'svm'"), "{e}");
 
-    let quick_args = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
-    ok(bin(d)
-        .args(["collect", "--user", "P01", "--protocol"])
-        .arg(quick(d, "mvc.toml", 1, 1))
-        .args(quick_args));
-    ok(bin(d)
-        .args(["collect", "--user", "P01", "--protocol"])
-        .arg(quick(d, "daily-calibration.toml", 2, 2))
-        .args(quick_args));
+    calibrate(d);
 
     // the day's CNNs, then the Motion Test decodes with them
     ok(bin(d).args(["train", "--user", "P01", "--day", DAY]));
@@ -197,7 +200,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let out = ok(bin(d)
         .args(["collect", "--user", "P01", "--protocol"])
         .arg(quick(d, "targeted-recollection.toml", 1, 1))
-        .args(quick_args));
+        .args(QUICK_ARGS));
     assert!(out.contains("3 trials"), "{out}");
     for g in &expected {
         assert!(out.contains(g), "{g} missing from {out}");
@@ -248,15 +251,7 @@ fn a_headless_live_trial_is_printed_and_stored() {
     let list = ok(bin(d).args(["live", "--user", "P01", "--task", "list"]));
     assert_eq!(list.lines().count(), 11, "{list}");
 
-    let quick_args = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
-    ok(bin(d)
-        .args(["collect", "--user", "P01", "--protocol"])
-        .arg(quick(d, "mvc.toml", 1, 1))
-        .args(quick_args));
-    ok(bin(d)
-        .args(["collect", "--user", "P01", "--protocol"])
-        .arg(quick(d, "daily-calibration.toml", 2, 2))
-        .args(quick_args));
+    calibrate(d);
     let json = ok(bin(d).args([
         "live",
         "--user",

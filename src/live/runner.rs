@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, SyncSender};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -22,6 +22,7 @@ use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{ModeChangeLog, Pilot, StopLog, Store, TaskTrialRecord, User};
 use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
+use crate::worker::Worker;
 
 use super::snapshot::{ArmView, LiveSnapshot, TaskView};
 
@@ -98,8 +99,7 @@ pub enum LiveError {
 
 /// A running session.
 pub struct LiveRunner {
-    commands: Sender<LiveCommand>,
-    handle: Option<JoinHandle<()>>,
+    worker: Worker<LiveCommand>,
 }
 
 impl LiveRunner {
@@ -109,38 +109,21 @@ impl LiveRunner {
         sink: impl FnMut(LiveUpdate) -> bool + Send + 'static,
     ) -> Result<LiveRunner, LiveError> {
         let prepared = prepare(setup)?;
-        let (tx, rx) = mpsc::channel();
-        let handle = std::thread::Builder::new()
-            .name("control".into())
-            .spawn(move || run(prepared, rx, sink))
-            .map_err(|e| {
-                LiveError::Precondition(format!("cannot start the control thread: {e}"))
-            })?;
-        Ok(LiveRunner {
-            commands: tx,
-            handle: Some(handle),
+        let worker = Worker::spawn("control", LiveCommand::EndTrial, move |rx| {
+            run(prepared, rx, sink)
         })
+        .map_err(LiveError::Precondition)?;
+        Ok(LiveRunner { worker })
     }
 
     /// Sends a command; ignored once the session has ended.
     pub fn send(&self, c: LiveCommand) {
-        let _ = self.commands.send(c);
+        self.worker.send(c);
     }
 
     /// Waits for the session to end.
-    pub fn join(mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = h.join();
-        }
-    }
-}
-
-impl Drop for LiveRunner {
-    fn drop(&mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = self.commands.send(LiveCommand::EndTrial);
-            let _ = h.join();
-        }
+    pub fn join(self) {
+        self.worker.join();
     }
 }
 

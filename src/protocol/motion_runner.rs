@@ -9,8 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver, Sender};
-use std::thread::JoinHandle;
+use std::sync::mpsc::{self, Receiver};
 
 use chrono::NaiveDate;
 
@@ -29,6 +28,7 @@ use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User};
 use crate::study::{FollowerConfig, MotionFollower};
+use crate::worker::Worker;
 
 /// Everything a Motion Test needs.
 pub struct MotionSetup {
@@ -111,8 +111,7 @@ pub enum MotionRunnerError {
 
 /// A running Motion Test.
 pub struct MotionRunner {
-    commands: Sender<MotionCommand>,
-    handle: Option<JoinHandle<()>>,
+    worker: Worker<MotionCommand>,
 }
 
 impl MotionRunner {
@@ -122,38 +121,21 @@ impl MotionRunner {
         sink: impl FnMut(MotionUpdate) -> bool + Send + 'static,
     ) -> Result<MotionRunner, MotionRunnerError> {
         let prepared = prepare(setup)?;
-        let (tx, rx) = mpsc::channel();
-        let handle = std::thread::Builder::new()
-            .name("motion-test".into())
-            .spawn(move || run(prepared, rx, sink))
-            .map_err(|e| {
-                MotionRunnerError::Precondition(format!("cannot start the motion test thread: {e}"))
-            })?;
-        Ok(MotionRunner {
-            commands: tx,
-            handle: Some(handle),
+        let worker = Worker::spawn("motion-test", MotionCommand::Cancel, move |rx| {
+            run(prepared, rx, sink)
         })
+        .map_err(MotionRunnerError::Precondition)?;
+        Ok(MotionRunner { worker })
     }
 
     /// Sends a command; ignored when the test has ended.
     pub fn send(&self, c: MotionCommand) {
-        let _ = self.commands.send(c);
+        self.worker.send(c);
     }
 
     /// Waits for the thread to end.
-    pub fn join(mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = h.join();
-        }
-    }
-}
-
-impl Drop for MotionRunner {
-    fn drop(&mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = self.commands.send(MotionCommand::Cancel);
-            let _ = h.join();
-        }
+    pub fn join(self) {
+        self.worker.join();
     }
 }
 

@@ -16,8 +16,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver, Sender};
-use std::thread::JoinHandle;
+use std::sync::mpsc::{self, Receiver};
 
 use chrono::NaiveDate;
 
@@ -38,6 +37,7 @@ use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{CollectionSession, EffortBand, SessionKind, SessionStatus, Store, Trial, User};
 use crate::study::{CueFollower, FollowerConfig};
+use crate::worker::Worker;
 
 /// Everything a session needs.
 pub struct RunnerSetup {
@@ -119,8 +119,7 @@ pub enum RunnerError {
 
 /// A running session.
 pub struct SessionRunner {
-    commands: Sender<RunnerCommand>,
-    handle: Option<JoinHandle<()>>,
+    worker: Worker<RunnerCommand>,
 }
 
 impl SessionRunner {
@@ -130,38 +129,21 @@ impl SessionRunner {
         sink: impl FnMut(RunnerUpdate) -> bool + Send + 'static,
     ) -> Result<SessionRunner, RunnerError> {
         let prepared = prepare(setup)?;
-        let (tx, rx) = mpsc::channel();
-        let handle = std::thread::Builder::new()
-            .name("session".into())
-            .spawn(move || run(prepared, rx, sink))
-            .map_err(|e| {
-                RunnerError::Precondition(format!("cannot start the session thread: {e}"))
-            })?;
-        Ok(SessionRunner {
-            commands: tx,
-            handle: Some(handle),
+        let worker = Worker::spawn("session", RunnerCommand::Abort, move |rx| {
+            run(prepared, rx, sink)
         })
+        .map_err(RunnerError::Precondition)?;
+        Ok(SessionRunner { worker })
     }
 
     /// Sends a command; ignored when the session has ended.
     pub fn send(&self, c: RunnerCommand) {
-        let _ = self.commands.send(c);
+        self.worker.send(c);
     }
 
     /// Waits for the session thread to end.
-    pub fn join(mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = h.join();
-        }
-    }
-}
-
-impl Drop for SessionRunner {
-    fn drop(&mut self) {
-        if let Some(h) = self.handle.take() {
-            let _ = self.commands.send(RunnerCommand::Abort);
-            let _ = h.join();
-        }
+    pub fn join(self) {
+        self.worker.join();
     }
 }
 
