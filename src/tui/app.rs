@@ -19,9 +19,9 @@ use std::sync::mpsc::SyncSender;
 use crate::store::Store;
 use crate::tui::calib::{CalibSetup, Ctx};
 use crate::tui::screens::{
-    DashboardScreen, DonningScreen, MonitorLayout, MonitorMsg, MonitorScreen, MotionTestScreen,
-    Nav, Screen, ScreenId, SessionScreen, SimSteering, TrainingScreen, UsersScreen,
-    VocabularyScreen,
+    DashboardScreen, DonningScreen, LiveScreen, MonitorLayout, MonitorMsg, MonitorScreen,
+    MotionTestScreen, Nav, Screen, ScreenId, SessionScreen, SimSteering, TrainingScreen,
+    UsersScreen, VocabularyScreen,
 };
 use crate::tui::stream::StreamView;
 use crate::tui::theme;
@@ -78,6 +78,7 @@ pub struct App {
     vocabulary: VocabularyScreen,
     training: TrainingScreen,
     motion: MotionTestScreen,
+    live: LiveScreen,
     help_open: bool,
     quit: bool,
 }
@@ -107,6 +108,7 @@ impl App {
             vocabulary: VocabularyScreen::default(),
             training: TrainingScreen::default(),
             motion: MotionTestScreen::default(),
+            live: LiveScreen::default(),
             monitor: MonitorScreen::new(stream.clone(), sim.map(|c| SimSteering::new(c, 0, true))),
             stream,
             active: ScreenId::Monitor,
@@ -204,6 +206,10 @@ impl App {
                 self.motion.on_update(u);
                 self.active == ScreenId::MotionTest
             }
+            AppEvent::Live(u) => {
+                self.live.on_update(u);
+                self.active == ScreenId::Live
+            }
             // The run loop ends the app on these; nothing to show.
             AppEvent::InputFailed(_) | AppEvent::ThreadPanicked(_) => false,
         }
@@ -268,6 +274,7 @@ impl App {
                     ScreenId::Vocabulary => self.vocabulary.handle_key(key, &mut self.ctx),
                     ScreenId::Training => self.training.handle_key(key, &mut self.ctx),
                     ScreenId::MotionTest => self.motion.handle_key(key, &mut self.ctx),
+                    ScreenId::Live => self.live.handle_key(key, &mut self.ctx),
                 };
                 self.navigate(nav);
             }
@@ -280,6 +287,7 @@ impl App {
             Nav::Stay => return,
             Nav::Go(id) => id,
             Nav::Session(_) => ScreenId::Session,
+            Nav::Live(_) => ScreenId::Live,
         };
         match self.active {
             ScreenId::Donning if target != ScreenId::Donning => self.donning.stop(),
@@ -288,6 +296,7 @@ impl App {
             ScreenId::MotionTest if target != ScreenId::MotionTest => {
                 self.motion.leave(&mut self.ctx)
             }
+            ScreenId::Live if target != ScreenId::Live => self.live.leave(&mut self.ctx),
             _ => {}
         }
         match nav {
@@ -298,6 +307,7 @@ impl App {
             Nav::Go(ScreenId::Training) => self.training.enter(&mut self.ctx),
             Nav::Go(ScreenId::MotionTest) => self.motion.enter(&mut self.ctx),
             Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
+            Nav::Live(task) => self.live.enter(task, &mut self.ctx),
             _ => {}
         }
         self.active = target;
@@ -314,6 +324,7 @@ impl App {
             ScreenId::Vocabulary => &self.vocabulary,
             ScreenId::Training => &self.training,
             ScreenId::MotionTest => &self.motion,
+            ScreenId::Live => &self.live,
         }
     }
 
@@ -350,6 +361,11 @@ impl App {
     /// The Motion Test screen.
     pub fn motion_test(&self) -> &MotionTestScreen {
         &self.motion
+    }
+
+    /// The live-control screen.
+    pub fn live(&self) -> &LiveScreen {
+        &self.live
     }
 
     /// The database, once a screen has opened it.

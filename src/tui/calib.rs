@@ -8,6 +8,7 @@ use std::sync::mpsc::SyncSender;
 
 use chrono::NaiveDate;
 
+use crate::live::LiveRunner;
 use crate::paths::DataPaths;
 use crate::protocol::Protocol;
 use crate::protocol::motion_runner::MotionRunner;
@@ -94,6 +95,8 @@ pub struct Ctx {
     pub retired: Vec<SessionRunner>,
     /// Motion Tests left while running: cancelled, joined when the app is dropped.
     pub retired_motion: Vec<MotionRunner>,
+    /// Live trials left while running: ended (and stored), joined when the app is dropped.
+    pub retired_live: Vec<LiveRunner>,
 }
 
 impl fmt::Debug for Ctx {
@@ -116,6 +119,7 @@ impl Ctx {
             tx: None,
             retired: Vec::new(),
             retired_motion: Vec::new(),
+            retired_live: Vec::new(),
         }
     }
 

@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 
 use crossterm::event::{Event, KeyEvent, KeyEventKind};
 
+use crate::live::LiveUpdate;
 use crate::protocol::motion_runner::MotionUpdate;
 use crate::protocol::runner::RunnerUpdate;
 use crate::signal::acquisition::AcquisitionEvent;
@@ -36,8 +37,9 @@ const INPUT_POLL: Duration = Duration::from_millis(50);
 /// on a full channel before giving up; it only runs when the thread is starting or finishing.
 const LIFECYCLE_PATIENCE: Duration = Duration::from_secs(1);
 
-/// Something the app reacts to.
-#[derive(Debug, Clone, PartialEq)]
+/// Something the app reacts to. (Not `PartialEq`: live snapshots carry robot poses and depth
+/// images that are not compared; tests match on the variant instead.)
+#[derive(Debug, Clone)]
 pub enum AppEvent {
     /// A key press (releases are filtered out by the input thread).
     Key(KeyEvent),
@@ -59,6 +61,8 @@ pub enum AppEvent {
     Training(crate::learn::job::JobEvent),
     /// A message from the Motion Test runner.
     Motion(MotionUpdate),
+    /// A message from the live-control runner.
+    Live(LiveUpdate),
     /// Reading the terminal failed; the app cannot take keys any more and exits.
     InputFailed(String),
     /// A background thread (named) panicked. The panic hook has already restored the terminal,
@@ -262,6 +266,21 @@ pub fn motion_sink(tx: SyncSender<AppEvent>) -> impl FnMut(MotionUpdate) -> bool
     }
 }
 
+/// The live runner's side of the channel: snapshots are dropped when the channel is full (the
+/// next follows within 50 ms) and control outputs are not forwarded at all (each snapshot already
+/// carries the recent commands, mode and switches); the start, the stored trial and a failure wait
+/// briefly for room, as [`runner_sink`]'s do, so the trial's result reaches the screen.
+pub fn live_sink(tx: SyncSender<AppEvent>) -> impl FnMut(LiveUpdate) -> bool + Send + 'static {
+    move |u| match u {
+        LiveUpdate::Control(_) => true,
+        LiveUpdate::Snapshot(_) => !matches!(
+            tx.try_send(AppEvent::Live(u)),
+            Err(TrySendError::Disconnected(_))
+        ),
+        other => deliver_patiently(&tx, AppEvent::Live(other)),
+    }
+}
+
 fn deliver_patiently(tx: &SyncSender<AppEvent>, mut ev: AppEvent) -> bool {
     let deadline = Instant::now() + LIFECYCLE_PATIENCE;
     loop {
@@ -310,7 +329,10 @@ mod tests {
         let got: Vec<AppEvent> = rx.try_iter().collect();
         assert_eq!(got.len(), 2);
         assert!(sink.deliver(window(5)));
-        assert_eq!(rx.try_recv().unwrap(), AppEvent::DisplayDropped(3));
+        assert!(matches!(
+            rx.try_recv().unwrap(),
+            AppEvent::DisplayDropped(3)
+        ));
         assert!(matches!(
             rx.try_recv().unwrap(),
             AppEvent::Acquisition(AcquisitionEvent::Window(f)) if f.window.index == 5
@@ -333,10 +355,10 @@ mod tests {
         });
         assert!(sink.deliver(AcquisitionEvent::Failed("cable".into())));
         let got = reader.join().unwrap();
-        assert_eq!(
-            got[1],
-            AppEvent::Acquisition(AcquisitionEvent::Failed("cable".into()))
-        );
+        assert!(matches!(
+            &got[1],
+            AppEvent::Acquisition(AcquisitionEvent::Failed(r)) if r == "cable"
+        ));
         assert_eq!(sink.display_dropped(), 0);
     }
 
@@ -350,7 +372,10 @@ mod tests {
         });
         assert!(t.join().is_err());
         let got: Vec<AppEvent> = rx.try_iter().collect();
-        assert_eq!(got.last(), Some(&AppEvent::ThreadPanicked("acquisition")));
+        assert!(matches!(
+            got.last(),
+            Some(AppEvent::ThreadPanicked("acquisition"))
+        ));
     }
 
     #[test]
@@ -361,15 +386,15 @@ mod tests {
             state: KeyEventState::NONE,
             ..press
         };
-        assert_eq!(
+        assert!(matches!(
             map_terminal_event(Event::Key(press)),
-            Some(AppEvent::Key(press))
-        );
-        assert_eq!(map_terminal_event(Event::Key(release)), None);
-        assert_eq!(
+            Some(AppEvent::Key(k)) if k == press
+        ));
+        assert!(map_terminal_event(Event::Key(release)).is_none());
+        assert!(matches!(
             map_terminal_event(Event::Resize(80, 24)),
             Some(AppEvent::Resize(80, 24))
-        );
-        assert_eq!(map_terminal_event(Event::FocusGained), None);
+        ));
+        assert!(map_terminal_event(Event::FocusGained).is_none());
     }
 }

@@ -1,5 +1,6 @@
 //! Today's dashboard for the selected user: what is done and what comes next — donning, MVC,
-//! collection sessions — with keys to start each step.
+//! collection sessions — with keys to start each step, and the task picker that starts a live
+//! control trial.
 
 use crossterm::event::{KeyCode, KeyEvent};
 use ratatui::Frame;
@@ -8,11 +9,13 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::gesture::Gesture;
+use crate::robot::tasks::TaskId;
 use crate::store::{SessionKind, SessionStatus, User};
 use crate::tui::app::Message;
 use crate::tui::calib::Ctx;
 use crate::tui::screens::{Nav, Screen, ScreenId, SessionKindChoice};
 use crate::tui::theme;
+use crate::tui::widgets::TaskPicker;
 
 const KEYS: &[(&str, &str)] = &[
     ("o", "donning checklist and contact check"),
@@ -24,6 +27,10 @@ const KEYS: &[(&str, &str)] = &[
     ),
     ("t", "train today's models"),
     ("e", "Motion Test: online accuracy with the live decoder"),
+    (
+        "l",
+        "live control: choose a task (↑/↓, Enter starts it with the scripted pilot, Esc closes)",
+    ),
     ("u", "choose another user"),
     ("Esc", "back to the monitor"),
 ];
@@ -72,12 +79,15 @@ pub fn mvc_missing(u: &User) -> Vec<String> {
 pub struct DashboardScreen {
     today: Option<Today>,
     error: Option<String>,
+    /// The task picker, open on this index of [`TaskId::ALL`].
+    picker: Option<usize>,
 }
 
 impl DashboardScreen {
     /// Reloads today's state from the database.
     pub fn refresh(&mut self, ctx: &mut Ctx) {
         self.error = None;
+        self.picker = None;
         self.today = None;
         if let Err(e) = ctx.reload_user() {
             self.error = Some(e);
@@ -127,7 +137,30 @@ impl DashboardScreen {
         self.today.as_ref()
     }
 
+    /// The task picker's selection, when it is open.
+    pub fn picker(&self) -> Option<TaskId> {
+        self.picker.map(|i| TaskId::ALL[i])
+    }
+
+    fn picker_key(&mut self, i: usize, key: KeyEvent) -> Nav {
+        let n = TaskId::ALL.len();
+        match key.code {
+            KeyCode::Up | KeyCode::Char('k') => self.picker = Some((i + n - 1) % n),
+            KeyCode::Down | KeyCode::Char('j') => self.picker = Some((i + 1) % n),
+            KeyCode::Enter => {
+                self.picker = None;
+                return Nav::Live(TaskId::ALL[i]);
+            }
+            KeyCode::Esc => self.picker = None,
+            _ => {}
+        }
+        Nav::Stay
+    }
+
     pub fn handle_key(&mut self, key: KeyEvent, _ctx: &mut Ctx) -> Nav {
+        if let Some(i) = self.picker {
+            return self.picker_key(i, key);
+        }
         match key.code {
             KeyCode::Char('o') if self.today.is_some() => Nav::Go(ScreenId::Donning),
             KeyCode::Char('m') if self.today.is_some() => Nav::Session(SessionKindChoice::Mvc),
@@ -140,6 +173,10 @@ impl DashboardScreen {
             KeyCode::Char('v') if self.today.is_some() => Nav::Go(ScreenId::Vocabulary),
             KeyCode::Char('t') if self.today.is_some() => Nav::Go(ScreenId::Training),
             KeyCode::Char('e') if self.today.is_some() => Nav::Go(ScreenId::MotionTest),
+            KeyCode::Char('l') if self.today.is_some() => {
+                self.picker = Some(0);
+                Nav::Stay
+            }
             KeyCode::Char('u') => Nav::Go(ScreenId::Users),
             KeyCode::Esc => Nav::Go(ScreenId::Monitor),
             _ => Nav::Stay,
@@ -247,13 +284,16 @@ impl DashboardScreen {
             "Motion Test".into(),
             "online accuracy with the live decoder".into(),
         ));
-        lines.push(Line::styled(
-            " [-]   Tasks / live control  later",
-            theme::dim(),
+        lines.push(item(
+            5,
+            false,
+            "l",
+            "Live control".into(),
+            "a task with the robot, driven by the scripted pilot".into(),
         ));
         lines.push(Line::raw(""));
         lines.push(Line::styled(
-            "o donning · m MVC · c collection · s screening · v vocabulary · t training · e Motion Test · u users · Esc · ? help",
+            "o donning · m MVC · c collection · s screening · v vocabulary · t training · e Motion Test · l live · u users · Esc · ? help",
             theme::dim(),
         ));
         lines
@@ -273,6 +313,9 @@ impl Screen for DashboardScreen {
             Paragraph::new(self.lines()).wrap(Wrap { trim: false }),
             inner,
         );
+        if let Some(selected) = self.picker {
+            frame.render_widget(TaskPicker { selected }, inner);
+        }
     }
 
     fn on_key(&self, key: KeyEvent) -> Option<Message> {

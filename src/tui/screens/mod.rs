@@ -3,11 +3,12 @@
 //! A screen draws from `&self` only and turns keys into messages without acting on them; the
 //! [`crate::tui::App`] applies messages. That keeps every state change in `App::update`/`apply`,
 //! where tests can drive it without a terminal. Later screens (user select, donning, MVC,
-//! collection, training, live control, review) implement [`Screen`] and get a [`ScreenId`].
+//! collection, training, Motion Test, live control) implement [`Screen`] and get a [`ScreenId`].
 
 pub mod dashboard;
 pub mod donning;
 pub mod grids;
+pub mod live;
 pub mod monitor;
 pub mod motion_test;
 pub mod session;
@@ -23,6 +24,7 @@ use crate::tui::app::Message;
 
 pub use dashboard::DashboardScreen;
 pub use donning::DonningScreen;
+pub use live::LiveScreen;
 pub use monitor::{MonitorLayout, MonitorMsg, MonitorScreen, ScaleMode, SimSteering};
 pub use motion_test::MotionTestScreen;
 pub use session::SessionScreen;
@@ -49,6 +51,8 @@ pub enum ScreenId {
     Training,
     /// The Motion Test (online accuracy).
     MotionTest,
+    /// A live-control task trial.
+    Live,
 }
 
 /// Which session the dashboard starts.
@@ -69,6 +73,8 @@ pub enum Nav {
     Go(ScreenId),
     /// Open the session screen on a session of this kind.
     Session(SessionKindChoice),
+    /// Open the live screen on a trial of this task.
+    Live(crate::robot::tasks::TaskId),
 }
 
 /// A screen of the TUI.

@@ -1,0 +1,439 @@
+//! The live-control screen: one task trial of gesture control of the simulated Stretch, the
+//! scripted pilot (the simulated participant) attempting the task's gestures. It shows the
+//! latest [`LiveSnapshot`] — map, side view, head and wrist cameras, the mode's mapping, both
+//! hands' decisions, the command stream, the task and the safety state — and turns the
+//! clinician's keys into [`LiveCommand`]s. The trial runs on a [`LiveRunner`]; the screen only
+//! reads its updates from the app's channel and never waits on it.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crossterm::event::{KeyCode, KeyEvent};
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::Line;
+use ratatui::widgets::{Block, Paragraph, Wrap};
+
+use crate::clock::{Clock, ScaledClock, SystemClock};
+use crate::control::{MotionSpeeds, Operator};
+use crate::learn::classifier_choice::BuildError;
+use crate::learn::{ClassifierChoice, build_classifiers};
+use crate::live::{LiveCommand, LiveRunner, LiveSetup, LiveSnapshot, LiveUpdate, TimeBase};
+use crate::robot::tasks::{Task, TaskId};
+use crate::signal::SignalSource;
+use crate::signal::acquisition::AcquisitionConfig;
+use crate::signal::prefetch::Prefetched;
+use crate::store::TaskTrialRecord;
+use crate::study::PilotConfig;
+use crate::tui::app::Message;
+use crate::tui::calib::Ctx;
+use crate::tui::screens::{Nav, Screen, ScreenId};
+use crate::tui::theme;
+use crate::tui::widgets::{DepthView, FloorMap, SideView, live_panels as panels};
+
+const KEYS: &[(&str, &str)] = &[
+    ("space", "clinician stop: halt the robot at once"),
+    ("r", "resume after a stop (the hands must rest first)"),
+    ("n", "next mode (voice stand-in)"),
+    ("g", "gesture control on / off (voice stand-in)"),
+    (
+        "Esc",
+        "end the trial (stored); after the end: back to today's dashboard",
+    ),
+];
+
+/// Session time a trial may take, s (the CLI's default).
+pub const TIME_LIMIT_S: f64 = 300.0;
+/// Snapshots per second: above the issue's 10 Hz, below the 25 Hz tick.
+pub const SNAPSHOT_HZ: f64 = 20.0;
+/// Camera images rendered per snapshot (pixels); the panels sample them to their size.
+pub const CAMERA_PX: (usize, usize) = (80, 40);
+
+/// What the screen is doing.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stage {
+    Starting,
+    Running,
+    /// The clinician ended the trial; waiting for it to be stored.
+    Ending,
+    /// Ended and stored.
+    Ended(Box<TaskTrialRecord>),
+    Failed(String),
+}
+
+/// The command a key sends during a trial; `gesture_on` is whether gesture control is on now
+/// (so `g` toggles it).
+pub fn command_for(key: KeyEvent, gesture_on: bool) -> Option<LiveCommand> {
+    let op = match key.code {
+        KeyCode::Char(' ') => Operator::Stop,
+        KeyCode::Char('r') => Operator::Resume,
+        KeyCode::Char('n') => Operator::NextMode,
+        KeyCode::Char('g') if gesture_on => Operator::GestureControlOff,
+        KeyCode::Char('g') => Operator::GestureControlOn,
+        KeyCode::Esc => return Some(LiveCommand::EndTrial),
+        _ => return None,
+    };
+    Some(LiveCommand::Operator(op))
+}
+
+/// The live screen.
+pub struct LiveScreen {
+    task: Option<TaskId>,
+    stage: Stage,
+    /// Which classifier decodes, or why not the CNN.
+    notice: Option<String>,
+    snapshot: Option<Box<LiveSnapshot>>,
+    gesture_on: bool,
+    /// Commands sent, newest last (what the keys did; for tests and the key bar).
+    sent: Vec<LiveCommand>,
+    runner: Option<LiveRunner>,
+    active: Arc<AtomicBool>,
+}
+
+impl std::fmt::Debug for LiveScreen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LiveScreen")
+            .field("task", &self.task)
+            .field("stage", &self.stage)
+            .field("running", &self.runner.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Default for LiveScreen {
+    fn default() -> Self {
+        LiveScreen {
+            task: None,
+            stage: Stage::Starting,
+            notice: None,
+            snapshot: None,
+            gesture_on: true,
+            sent: Vec::new(),
+            runner: None,
+            active: Arc::new(AtomicBool::new(false)),
+        }
+    }
+}
+
+impl LiveScreen {
+    /// Starts a trial of `task` for the selected user with each arm's active CNN, or — before
+    /// any model is trained — the centroid baseline fitted on today's data (the screen says so).
+    pub fn enter(&mut self, task: TaskId, ctx: &mut Ctx) {
+        self.leave(ctx);
+        *self = LiveScreen {
+            task: Some(task),
+            ..LiveScreen::default()
+        };
+        if let Err(e) = self.try_start(task, ctx) {
+            self.stage = Stage::Failed(e);
+        }
+    }
+
+    fn try_start(&mut self, task: TaskId, ctx: &mut Ctx) -> Result<(), String> {
+        let user = ctx.user.as_ref().ok_or("no user selected")?.id.clone();
+        let store = ctx.store()?;
+        let today = ctx.setup.today;
+        let classifiers = match build_classifiers(ClassifierChoice::Cnn, &store, &user, today) {
+            Ok(c) => c,
+            Err(BuildError::NoModel { .. }) => {
+                self.notice = Some(
+                    "no trained model: decoding with the centroid baseline (t on the dashboard trains the CNNs)"
+                        .into(),
+                );
+                build_classifiers(ClassifierChoice::Centroid, &store, &user, today).map_err(
+                    |e| match e {
+                        BuildError::NoCollection { .. } => format!(
+                            "no trained model and no collection data on {today}: run c (collection) and t (training) on the dashboard first"
+                        ),
+                        e => e.to_string(),
+                    },
+                )?
+            }
+            Err(e) => return Err(e.to_string()),
+        };
+        let tx = ctx
+            .tx
+            .clone()
+            .ok_or("no live stream in this mode: the trial cannot start")?;
+        let spec = ctx
+            .setup
+            .source
+            .clone()
+            .ok_or("no signal source: the trial cannot start")?;
+        let (source, control) = spec.open().map_err(|e| format!("{e:#}"))?;
+        let seed = spec.sim_seed().unwrap_or(0);
+        let (source, pilot): (Box<dyn SignalSource>, _) = match control {
+            Some(c) => {
+                let s: Box<dyn SignalSource> =
+                    Box::new(Prefetched::new(source, 160).map_err(|e| e.to_string())?);
+                let cfg = PilotConfig {
+                    seed,
+                    ..PilotConfig::default()
+                };
+                (s, Some((c, cfg)))
+            }
+            None => (source, None),
+        };
+        let clock: Arc<dyn Clock> = match ctx.setup.speed {
+            Some(s) if pilot.is_some() => Arc::new(ScaledClock::new(s)),
+            _ => Arc::new(SystemClock::new()),
+        };
+        let acquisition = AcquisitionConfig {
+            mains_hz: ctx.setup.mains_hz,
+            drop_backlog: pilot.is_none(),
+            ..AcquisitionConfig::default()
+        };
+        let active = Arc::new(AtomicBool::new(true));
+        let flag = active.clone();
+        let mut sink = crate::tui::event::live_sink(tx);
+        let runner = LiveRunner::start(
+            LiveSetup {
+                store,
+                user,
+                date: today,
+                source,
+                pilot,
+                clock,
+                time: TimeBase::Paced,
+                acquisition,
+                classifiers,
+                task: Task::new(task, seed),
+                time_limit_s: TIME_LIMIT_S,
+                speeds: MotionSpeeds::default(),
+                snapshot_hz: SNAPSHOT_HZ,
+                cameras: Some(CAMERA_PX),
+            },
+            // a left trial's late updates are dropped, not shown on the next one
+            move |u| !flag.load(Ordering::SeqCst) || sink(u),
+        )
+        .map_err(|e| e.to_string())?;
+        self.active = active;
+        self.runner = Some(runner);
+        Ok(())
+    }
+
+    /// Leaving the screen ends a running trial (stored; its thread is joined when the app
+    /// closes).
+    pub fn leave(&mut self, ctx: &mut Ctx) {
+        self.active.store(false, Ordering::SeqCst);
+        if let Some(r) = self.runner.take() {
+            r.send(LiveCommand::EndTrial);
+            ctx.retired_live.push(r);
+        }
+    }
+
+    pub fn stage(&self) -> &Stage {
+        &self.stage
+    }
+
+    pub fn task(&self) -> Option<TaskId> {
+        self.task
+    }
+
+    pub fn snapshot(&self) -> Option<&LiveSnapshot> {
+        self.snapshot.as_deref()
+    }
+
+    /// Every command the keys have sent this trial, in order.
+    pub fn sent(&self) -> &[LiveCommand] {
+        &self.sent
+    }
+
+    /// An update of the runner.
+    pub fn on_update(&mut self, u: LiveUpdate) {
+        match u {
+            LiveUpdate::Started { .. } => self.stage = Stage::Running,
+            LiveUpdate::Snapshot(s) => {
+                if self.stage == Stage::Starting {
+                    self.stage = Stage::Running;
+                }
+                self.snapshot = Some(s);
+            }
+            LiveUpdate::Control(_) => {}
+            LiveUpdate::Ended(r) => {
+                self.runner = None;
+                self.stage = Stage::Ended(r);
+            }
+            LiveUpdate::Failed(e) => {
+                self.runner = None;
+                self.stage = Stage::Failed(e);
+            }
+        }
+    }
+
+    pub fn handle_key(&mut self, key: KeyEvent, ctx: &mut Ctx) -> Nav {
+        let live = matches!(self.stage, Stage::Starting | Stage::Running);
+        if !live {
+            return match key.code {
+                KeyCode::Esc | KeyCode::Enter => {
+                    self.leave(ctx);
+                    Nav::Go(ScreenId::Dashboard)
+                }
+                _ => Nav::Stay,
+            };
+        }
+        let Some(cmd) = command_for(key, self.gesture_on) else {
+            return Nav::Stay;
+        };
+        match cmd {
+            LiveCommand::Operator(Operator::GestureControlOff) => self.gesture_on = false,
+            LiveCommand::Operator(Operator::GestureControlOn) => self.gesture_on = true,
+            LiveCommand::EndTrial => self.stage = Stage::Ending,
+            _ => {}
+        }
+        self.sent.push(cmd);
+        if let Some(r) = &self.runner {
+            r.send(cmd);
+        } else if cmd == LiveCommand::EndTrial {
+            // nothing runs (a test, or the start failed): nothing to wait for
+            self.stage = Stage::Failed("no trial was running".into());
+        }
+        Nav::Stay
+    }
+
+    fn key_bar(&self) -> Line<'static> {
+        let text = match &self.stage {
+            Stage::Starting | Stage::Running => format!(
+                "space STOP · r resume · n next mode · g gesture control {} · Esc end trial · ? help",
+                if self.gesture_on { "off" } else { "on" }
+            ),
+            Stage::Ending => "ending the trial: storing it…".to_string(),
+            Stage::Ended(_) | Stage::Failed(_) => "Esc / Enter today's dashboard · ? help".into(),
+        };
+        Line::styled(text, theme::dim())
+    }
+
+    fn draw_live(&self, frame: &mut Frame, area: Rect, s: &LiveSnapshot) {
+        let [banner, top, middle, bottom] = Layout::vertical([
+            Constraint::Length(3),
+            Constraint::Fill(5),
+            Constraint::Fill(3),
+            Constraint::Fill(2),
+        ])
+        .areas(area);
+        let style = panels::safety_style(s.safety);
+        frame.render_widget(
+            Paragraph::new(vec![Line::raw(""), Line::raw(panels::safety_text(s))])
+                .centered()
+                .style(style),
+            banner,
+        );
+        let [map, side] = Layout::horizontal([Constraint::Fill(3), Constraint::Fill(2)]).areas(top);
+        let b = s.robot.base;
+        let block = Block::bordered().title(format!(
+            " map  x {:.2} y {:.2} m  heading {:.0}° ",
+            b.x_m,
+            b.y_m,
+            b.heading_rad.to_degrees()
+        ));
+        frame.render_widget(
+            FloorMap {
+                footprints: &s.footprints,
+                base: b,
+            },
+            block.inner(map),
+        );
+        frame.render_widget(block, map);
+        let block = Block::bordered().title(match s.robot.held {
+            Some(o) => format!(" side view  holding {} ", o.name()),
+            None => " side view ".to_string(),
+        });
+        frame.render_widget(
+            SideView {
+                base: &b,
+                links: &s.links,
+                joints: &s.robot.joints,
+            },
+            block.inner(side),
+        );
+        frame.render_widget(block, side);
+
+        let [head, wrist, mapping, hands] = Layout::horizontal([
+            Constraint::Fill(1),
+            Constraint::Fill(1),
+            Constraint::Fill(1),
+            Constraint::Fill(1),
+        ])
+        .areas(middle);
+        for (i, (rect, name)) in [(head, " head camera "), (wrist, " wrist camera ")]
+            .into_iter()
+            .enumerate()
+        {
+            let block = Block::bordered().title(name);
+            match &s.cameras {
+                Some(imgs) => frame.render_widget(DepthView { image: &imgs[i] }, block.inner(rect)),
+                None => frame.render_widget(
+                    Paragraph::new(Line::styled("no image", theme::dim())),
+                    block.inner(rect),
+                ),
+            }
+            frame.render_widget(block, rect);
+        }
+        let panel = |title: &'static str, lines: Vec<Line<'static>>| {
+            Paragraph::new(lines)
+                .wrap(Wrap { trim: false })
+                .block(Block::bordered().title(title))
+        };
+        frame.render_widget(panel(" mapping ", panels::mapping_lines(s)), mapping);
+        frame.render_widget(panel(" hands ", panels::hand_lines(s)), hands);
+        let [commands, task] =
+            Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(bottom);
+        frame.render_widget(panel(" commands ", panels::command_lines(s)), commands);
+        frame.render_widget(panel(" task ", panels::task_lines(s)), task);
+    }
+}
+
+impl Screen for LiveScreen {
+    fn title(&self) -> &'static str {
+        "Live control"
+    }
+
+    fn draw(&self, frame: &mut Frame, area: Rect) {
+        let task = self.task.map_or("", TaskId::name);
+        let block = Block::bordered().title(Line::styled(
+            format!(" Live control: {task} "),
+            theme::title(),
+        ));
+        let inner = block.inner(area);
+        frame.render_widget(block, area);
+        let [notice, body, footer] = Layout::vertical([
+            Constraint::Length(u16::from(self.notice.is_some())),
+            Constraint::Fill(1),
+            Constraint::Length(1),
+        ])
+        .areas(inner);
+        frame.render_widget(Paragraph::new(self.key_bar()), footer);
+        if let Some(n) = &self.notice {
+            frame.render_widget(
+                Paragraph::new(Line::styled(n.clone(), theme::warn())),
+                notice,
+            );
+        }
+        let message = match &self.stage {
+            Stage::Ended(r) => Some(panels::result_lines(r)),
+            Stage::Failed(e) => Some(vec![Line::styled(e.clone(), theme::bad())]),
+            _ => None,
+        };
+        match (message, &self.snapshot) {
+            (Some(lines), _) => {
+                frame.render_widget(Paragraph::new(lines).wrap(Wrap { trim: false }), body)
+            }
+            (None, Some(s)) => self.draw_live(frame, body, s),
+            (None, None) => frame.render_widget(
+                Paragraph::new(Line::styled(
+                    "starting the stream, the decoder and the robot…",
+                    theme::dim(),
+                )),
+                body,
+            ),
+        }
+    }
+
+    fn on_key(&self, key: KeyEvent) -> Option<Message> {
+        Some(Message::Screen(key))
+    }
+
+    fn help(&self) -> &'static [(&'static str, &'static str)] {
+        KEYS
+    }
+}

@@ -1,0 +1,437 @@
+//! The live-control screen through the TUI's public API: drawn from a synthetic snapshot of the
+//! real simulated home (map, side view, cameras, mapping, safety) on a `TestBackend`, keys
+//! turned into the runner's commands, a stop shown prominently, and one end-to-end trial on the
+//! simulated participant decoded by the centroid baseline.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+use chrono::NaiveDate;
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use myoteleop::control::{Binding, CommandSlot, Mode, Motion, Operator, SafetyState};
+use myoteleop::gesture::Gesture;
+use myoteleop::live::snapshot::TaskView;
+use myoteleop::live::{ArmView, LiveCommand, LiveSnapshot, LiveUpdate};
+use myoteleop::profile::ProfileTemplate;
+use myoteleop::robot::tasks::{Task, TaskId};
+use myoteleop::robot::{CameraId, Robot, drawing};
+use myoteleop::signal::StreamInfo;
+use myoteleop::signal::layout::Arm;
+use myoteleop::store::{Store, User};
+use myoteleop::tui::screens::ScreenId;
+use myoteleop::tui::screens::live::{Stage, command_for};
+use myoteleop::tui::{App, AppEvent, CalibSetup, SourceSpec};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::buffer::Buffer;
+use ratatui::style::Color;
+
+const DAY: &str = "2026-12-14";
+
+fn day() -> NaiveDate {
+    NaiveDate::parse_from_str(DAY, "%Y-%m-%d").unwrap()
+}
+
+fn db(dir: &Path) -> PathBuf {
+    dir.join("data").join("myoteleop.db")
+}
+
+fn info() -> StreamInfo {
+    StreamInfo {
+        sample_rate_hz: 4000.0,
+        n_channels: 256,
+        label: "sim (seed 7)".into(),
+    }
+}
+
+/// An app on a database holding one demo user, without background threads.
+fn app(dir: &Path) -> App {
+    {
+        let store = Store::open(&db(dir)).unwrap();
+        let t = ProfileTemplate::builtin("demo").unwrap();
+        let u = User::from_template("P01", "First", &t, "2026-12-14T08:00:00Z".into()).unwrap();
+        store.create_user(&u).unwrap();
+    }
+    App::new(info(), None, "demo", DAY).with_calibration(CalibSetup::new(
+        Some(db(dir)),
+        None,
+        day(),
+    ))
+}
+
+fn key(code: KeyCode) -> AppEvent {
+    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
+}
+
+fn draw(a: &App, w: u16, h: u16) -> Buffer {
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| a.draw(f)).unwrap();
+    t.backend().buffer().clone()
+}
+
+fn text(buf: &Buffer) -> String {
+    (0..buf.area.height)
+        .map(|y| {
+            (0..buf.area.width)
+                .map(|x| buf[(x, y)].symbol())
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// A snapshot of the real home at the start of `open-door`, with both cameras rendered, the
+/// left hand commanding base-forward in its slot.
+fn snapshot(safety: SafetyState) -> LiveSnapshot {
+    let task = Task::new(TaskId::OpenDoor, 1);
+    let sim = task.start().unwrap();
+    let bind = |arm, gesture, motion| Binding {
+        mode: Mode::ArmDrive,
+        arm,
+        gesture,
+        motion,
+    };
+    LiveSnapshot {
+        now_ms: 12_340.0,
+        mode: Mode::ArmDrive,
+        bindings: vec![
+            bind(Arm::Left, Gesture::WristFlexion, Motion::BaseForward),
+            bind(Arm::Left, Gesture::WristExtension, Motion::BaseBackward),
+            bind(Arm::Right, Gesture::WristExtension, Motion::ArmExtend),
+        ],
+        safety,
+        arms: vec![
+            ArmView {
+                arm: Arm::Left,
+                gesture: Gesture::WristFlexion,
+                confidence: 0.91,
+                votes: 9,
+            },
+            ArmView {
+                arm: Arm::Right,
+                gesture: Gesture::Rest,
+                confidence: 0.97,
+                votes: 11,
+            },
+        ],
+        recent_commands: vec![CommandSlot {
+            at_ms: 12_300.0,
+            until_ms: 12_400.0,
+            mode: Mode::ArmDrive,
+            motions: vec![(Arm::Left, Motion::BaseForward)],
+        }],
+        decision_age_ms: if safety == SafetyState::Watchdog {
+            260.0
+        } else {
+            20.0
+        },
+        decision_timeout_ms: 120.0,
+        chord_held_ms: None,
+        mode_switches: 3,
+        switching_time_s: 4.5,
+        robot: sim.state(),
+        links: sim.link_poses().clone(),
+        footprints: drawing::footprints(&sim),
+        task: Some(TaskView {
+            id: "open-door".into(),
+            criterion: TaskId::OpenDoor.criterion().into(),
+            elapsed_s: 12.34,
+            time_limit_s: 300.0,
+            complete: false,
+            subgoals: Some((2, 5)),
+        }),
+        cameras: Some([
+            sim.render_depth(CameraId::Head, 80, 40).unwrap(),
+            sim.render_depth(CameraId::Wrist, 80, 40).unwrap(),
+        ]),
+        decode_us: 850.0,
+    }
+}
+
+/// Opens the dashboard, the task picker, and starts `open-door` (the last task).
+fn start_open_door(a: &mut App) {
+    a.update(key(KeyCode::Char('u')));
+    a.update(key(KeyCode::Enter));
+    assert_eq!(a.active(), ScreenId::Dashboard);
+    a.update(key(KeyCode::Char('l')));
+    let s = text(&draw(a, 120, 40));
+    for t in TaskId::ALL {
+        assert!(
+            s.contains(t.name()),
+            "{} missing from the picker:\n{s}",
+            t.name()
+        );
+    }
+    a.update(key(KeyCode::Up)); // wraps to the last task
+    assert_eq!(a.dashboard().picker(), Some(TaskId::OpenDoor));
+    a.update(key(KeyCode::Enter));
+    assert_eq!(a.active(), ScreenId::Live);
+}
+
+fn feed(a: &mut App, s: LiveSnapshot) {
+    a.update(AppEvent::Live(LiveUpdate::Started {
+        task: "open-door".into(),
+        classifier: BTreeMap::new(),
+    }));
+    a.update(AppEvent::Live(LiveUpdate::Snapshot(Box::new(s))));
+}
+
+#[test]
+fn the_screen_draws_map_side_view_cameras_mapping_hands_commands_and_task() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    // no model, no collection: the reason and what to do, not a panic
+    let s = text(&draw(&a, 120, 40));
+    assert!(
+        s.contains("no trained model and no collection data on 2026-12-14"),
+        "{s}"
+    );
+    feed(&mut a, snapshot(SafetyState::Live));
+    assert_eq!(a.live().stage(), &Stage::Running);
+    let buf = draw(&a, 120, 40);
+    let s = text(&buf);
+    for want in [
+        "LIVE: gestures move the robot",
+        "ARM-DRIVE",
+        " map ",
+        "user",
+        "lift",
+        "head camera",
+        "wrist camera",
+        "▀",
+        "▶ left  wrist-flexion",
+        "base-forward",
+        "votes 9",
+        "0.91",
+        "12.30 s  left base-forward",
+        "open-door  12.3 / 300 s",
+        "subgoals",
+        "2/5",
+        "mode switches 3  switching 4.5 s",
+        "space STOP",
+    ] {
+        assert!(s.contains(want), "{want:?} missing:\n{s}");
+    }
+    // the map draws outlines (braille) and the cameras are shaded in colour
+    assert!(s.chars().any(|c| ('\u{2801}'..='\u{28ff}').contains(&c)));
+    let shaded = buf
+        .content()
+        .iter()
+        .filter(|c| c.symbol() == "▀" && matches!(c.bg, Color::Rgb(..)))
+        .count();
+    assert!(shaded > 100, "{shaded} shaded camera cells");
+    // the help lists the screen's keys
+    a.update(key(KeyCode::Char('?')));
+    let s = text(&draw(&a, 120, 40));
+    assert!(
+        s.contains("clinician stop") && s.contains("next mode"),
+        "{s}"
+    );
+}
+
+#[test]
+fn small_and_tiny_terminals_draw_without_panicking() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    feed(&mut a, snapshot(SafetyState::Halted));
+    for (w, h) in [(60, 20), (72, 24), (200, 60), (30, 8)] {
+        let s = text(&draw(&a, w, h));
+        assert!(!s.trim().is_empty(), "{w}x{h}");
+    }
+    assert!(text(&draw(&a, 72, 24)).contains("STOPPED"));
+}
+
+#[test]
+fn a_clinician_stop_and_the_watchdog_are_big_and_red() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    for (safety, want) in [
+        (SafetyState::Halted, "STOPPED BY CLINICIAN: r resumes"),
+        (
+            SafetyState::Watchdog,
+            "WATCHDOG: no decision for 260 ms (timeout 120 ms)",
+        ),
+    ] {
+        feed(&mut a, snapshot(safety));
+        let buf = draw(&a, 120, 40);
+        let s = text(&buf);
+        assert!(s.contains(want), "{want} missing:\n{s}");
+        // a full-width red banner, three rows high
+        let red_rows = (0..buf.area.height)
+            .filter(|&y| (5..115).all(|x| buf[(x, y)].bg == Color::Red))
+            .count();
+        assert!(red_rows >= 3, "{red_rows} red rows:\n{s}");
+    }
+    feed(&mut a, snapshot(SafetyState::Live));
+    let buf = draw(&a, 120, 40);
+    assert!(!buf.content().iter().any(|c| c.bg == Color::Red));
+}
+
+#[test]
+fn keys_map_to_the_runners_commands() {
+    let k = |c| KeyEvent::new(c, KeyModifiers::NONE);
+    let op = LiveCommand::Operator;
+    assert_eq!(
+        command_for(k(KeyCode::Char(' ')), true),
+        Some(op(Operator::Stop))
+    );
+    assert_eq!(
+        command_for(k(KeyCode::Char('r')), true),
+        Some(op(Operator::Resume))
+    );
+    assert_eq!(
+        command_for(k(KeyCode::Char('n')), true),
+        Some(op(Operator::NextMode))
+    );
+    assert_eq!(
+        command_for(k(KeyCode::Char('g')), true),
+        Some(op(Operator::GestureControlOff))
+    );
+    assert_eq!(
+        command_for(k(KeyCode::Char('g')), false),
+        Some(op(Operator::GestureControlOn))
+    );
+    assert_eq!(
+        command_for(k(KeyCode::Esc), true),
+        Some(LiveCommand::EndTrial)
+    );
+    assert_eq!(command_for(k(KeyCode::Char('x')), true), None);
+
+    // through the app: g toggles, and the key bar says what g does next
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    feed(&mut a, snapshot(SafetyState::Live));
+    for c in [' ', 'r', 'n', 'g'] {
+        a.update(key(KeyCode::Char(c)));
+    }
+    assert!(text(&draw(&a, 120, 40)).contains("g gesture control on"));
+    a.update(key(KeyCode::Char('g')));
+    assert_eq!(
+        a.live().sent(),
+        &[
+            op(Operator::Stop),
+            op(Operator::Resume),
+            op(Operator::NextMode),
+            op(Operator::GestureControlOff),
+            op(Operator::GestureControlOn),
+        ]
+    );
+    // Esc ends the trial; with nothing running the screen says so, and Esc goes back
+    a.update(key(KeyCode::Esc));
+    assert_eq!(a.live().sent().last(), Some(&LiveCommand::EndTrial));
+    assert!(matches!(a.live().stage(), Stage::Failed(_)));
+    a.update(key(KeyCode::Esc));
+    assert_eq!(a.active(), ScreenId::Dashboard);
+}
+
+fn bin(dir: &Path) -> Command {
+    let mut c = Command::cargo_bin("myoteleop").unwrap();
+    c.env("MYOTELEOP_DB", db(dir));
+    c
+}
+
+/// A shipped protocol with short phases and `sets` × `reps` (as `tests/cli_motion_test.rs`).
+fn quick(dir: &Path, name: &str, sets: u32, reps: u32) -> PathBuf {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(repo.join("sessions").join(name)).unwrap();
+    let text = text
+        .replace("cue_s = 3.0", "cue_s = 0.5")
+        .replace("hold_s = 5.0", "hold_s = 1.5")
+        .replace("keep_s = 4.0", "keep_s = 1.0")
+        .replace("rest_s = 2.0", "rest_s = 0.5")
+        .replace("rest_s = 3.0", "rest_s = 0.5")
+        .replace("sets = 5", &format!("sets = {sets}"))
+        .replace("sets = 3", &format!("sets = {sets}"))
+        .replace("repetitions = 3", &format!("repetitions = {reps}"));
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Receives and applies events until `done` holds; panics after `limit` (a hang, not a timing
+/// assertion: the trial runs in real time and its first snapshot comes within a second).
+fn run_until(
+    a: &mut App,
+    rx: &std::sync::mpsc::Receiver<AppEvent>,
+    limit: Duration,
+    what: &str,
+    done: impl Fn(&App) -> bool,
+) {
+    let end = Instant::now() + limit;
+    while !done(a) {
+        assert!(
+            Instant::now() < end,
+            "{what} did not happen: {:?}",
+            a.live()
+        );
+        if let Ok(ev) = rx.recv_timeout(Duration::from_millis(100)) {
+            a.update(ev);
+        }
+    }
+}
+
+#[test]
+fn a_live_trial_on_the_simulated_participant_streams_snapshots_and_ends_stored_on_esc() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    bin(d)
+        .args(["user", "create", "--id", "P01", "--template"])
+        .arg(repo.join("profiles/demo.toml"))
+        .assert()
+        .success();
+    let args = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
+    for (protocol, sets, reps) in [("mvc.toml", 1, 1), ("daily-calibration.toml", 2, 2)] {
+        bin(d)
+            .args(["collect", "--user", "P01", "--protocol"])
+            .arg(quick(d, protocol, sets, reps))
+            .args(args)
+            .arg("--no-recording")
+            .assert()
+            .success();
+    }
+    let (tx, rx) = myoteleop::tui::event::channel();
+    let spec = SourceSpec::Sim {
+        seed: 7,
+        faults: false,
+        mains_hz: 60.0,
+    };
+    let mut a = App::new(info(), None, "demo", DAY)
+        .with_calibration(CalibSetup::new(Some(db(d)), Some(spec), day()))
+        .with_events(tx);
+    start_open_door(&mut a);
+    run_until(&mut a, &rx, Duration::from_secs(60), "a snapshot", |a| {
+        a.live().snapshot().is_some()
+    });
+    let s = text(&draw(&a, 120, 40));
+    assert!(s.contains("centroid baseline"), "{s}");
+    assert!(s.contains("open-door") && s.contains("head camera"), "{s}");
+    a.update(key(KeyCode::Esc));
+    run_until(
+        &mut a,
+        &rx,
+        Duration::from_secs(60),
+        "the trial's end",
+        |a| matches!(a.live().stage(), Stage::Ended(_)),
+    );
+    let Stage::Ended(r) = a.live().stage() else {
+        unreachable!()
+    };
+    assert_eq!(r.task, "open-door");
+    assert_eq!(r.ended_by.as_deref(), Some("ended by the clinician"));
+    let s = text(&draw(&a, 120, 40));
+    assert!(
+        s.contains("NOT COMPLETED") && s.contains("stored for today"),
+        "{s}"
+    );
+    let stored = a.store().unwrap().task_trials("P01", Some(day())).unwrap();
+    assert_eq!(stored.len(), 1);
+    a.update(key(KeyCode::Enter));
+    assert_eq!(a.active(), ScreenId::Dashboard);
+}
