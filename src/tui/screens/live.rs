@@ -348,11 +348,12 @@ impl LiveScreen {
         );
         frame.render_widget(block, side);
 
+        // the mapping's lines are the longest ("wrist-extension → base-rotate-right")
         let [head, wrist, mapping, hands] = Layout::horizontal([
-            Constraint::Fill(1),
-            Constraint::Fill(1),
-            Constraint::Fill(1),
-            Constraint::Fill(1),
+            Constraint::Fill(3),
+            Constraint::Fill(3),
+            Constraint::Fill(4),
+            Constraint::Fill(3),
         ])
         .areas(middle);
         for (i, (rect, name)) in [(head, " head camera "), (wrist, " wrist camera ")]
@@ -369,12 +370,14 @@ impl LiveScreen {
             }
             frame.render_widget(block, rect);
         }
-        let panel = |title: &'static str, lines: Vec<Line<'static>>| {
+        let panel_owned = |title: String, lines: Vec<Line<'static>>| {
             Paragraph::new(lines)
                 .wrap(Wrap { trim: false })
                 .block(Block::bordered().title(title))
         };
-        frame.render_widget(panel(" mapping ", panels::mapping_lines(s)), mapping);
+        let panel = |title: &str, lines| panel_owned(title.to_string(), lines);
+        let title = format!(" mapping: {} ", s.mode.name());
+        frame.render_widget(panel_owned(title, panels::mapping_lines(s)), mapping);
         frame.render_widget(panel(" hands ", panels::hand_lines(s)), hands);
         let [commands, task] =
             Layout::horizontal([Constraint::Fill(1), Constraint::Fill(1)]).areas(bottom);

@@ -50,19 +50,17 @@ fn executing(snap: &LiveSnapshot, b: &Binding) -> bool {
     })
 }
 
-/// The current mode's gesture → motion bindings, the executing one highlighted; then the chord.
+/// The current mode's gesture → motion bindings grouped by hand, the executing one
+/// highlighted; then the chord. (The mode's name is in the banner and the panel's title.)
 pub fn mapping_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
-    let mut lines = vec![Line::styled(
-        format!("mode {}", snap.mode.name()),
-        theme::title(),
-    )];
+    let mut lines = Vec::new();
+    let mut arm = None;
     for b in &snap.bindings {
-        let text = format!(
-            "{:<5} {:<16} → {}",
-            b.arm.name(),
-            b.gesture.name(),
-            b.motion.name()
-        );
+        if arm != Some(b.arm) {
+            arm = Some(b.arm);
+            lines.push(Line::styled(b.arm.name().to_string(), theme::title()));
+        }
+        let text = format!("{:<15} → {}", b.gesture.name(), b.motion.name());
         lines.push(if executing(snap, b) {
             Line::styled(
                 format!("▶ {text}"),
@@ -76,8 +74,8 @@ pub fn mapping_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
         });
     }
     let chord = match snap.chord_held_ms {
-        Some(ms) => format!("  both wrist-extension → next mode (held {ms:.0} ms)"),
-        None => "  both wrist-extension → next mode".to_string(),
+        Some(ms) => format!("both wrist-extension → next mode (held {ms:.0} ms)"),
+        None => "both wrist-extension → next mode".to_string(),
     };
     lines.push(Line::styled(chord, theme::dim()));
     lines
