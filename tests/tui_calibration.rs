@@ -174,7 +174,7 @@ fn the_dashboard_shows_mvc_missing_until_the_user_has_references() {
         s.contains("2026-12-14") && s.contains("MVC") && s.contains("not done"),
         "{s}"
     );
-    assert!(s.contains("Training") && s.contains("later"), "{s}");
+    assert!(s.contains("Training") && s.contains("Live control"), "{s}");
 
     let store = a.store().unwrap().clone();
     let mut u = store.user("P01").unwrap().unwrap();
