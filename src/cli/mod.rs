@@ -184,7 +184,8 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
         crate::tui::SourceSpec::File(a.file.spec(PathBuf::from(&a.source)))
     };
     // the monitor's stream; the donning check and sessions open fresh ones from `spec`
-    let (source, sim) = spec.open()?;
+    let today = chrono::Local::now().date_naive();
+    let (source, sim) = spec.open(today)?;
     crate::tui::run(crate::tui::TuiOptions {
         source,
         sim,
@@ -192,7 +193,7 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
         sim_faults: !a.no_faults,
         mains_hz: Some(a.mains),
         user: "demo".into(),
-        day: chrono::Local::now().format("%Y-%m-%d").to_string(),
+        day: today.format("%Y-%m-%d").to_string(),
         source_spec: Some(spec),
         db: Some(paths.db.clone()),
     })

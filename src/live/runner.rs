@@ -396,6 +396,7 @@ fn run_inner(
             tp.update(
                 now_ms / 1000.0,
                 &p.robot,
+                p.controller.safety() == crate::control::SafetyState::Live,
                 p.controller.mode(),
                 p.controller.mapping(),
             );

@@ -201,9 +201,35 @@ impl ScriptedPilot {
     }
 
     /// Called every stride with the session time, the mode shown on screen, the bindings and
-    /// the task's goals in priority order.
-    pub fn update(&mut self, now_s: f64, mode: Mode, mapping: &ModeMapping, goals: &[AxisGoal]) {
+    /// the task's goals in priority order. `live`: the screen shows gestures moving the robot;
+    /// otherwise (stopped, waiting for rest, gesture control off) the user relaxes and waits.
+    pub fn update(
+        &mut self,
+        now_s: f64,
+        live: bool,
+        mode: Mode,
+        mapping: &ModeMapping,
+        goals: &[AxisGoal],
+    ) {
         self.now_s = now_s;
+        if !live {
+            self.chord_from = None;
+            self.release_at_s = None;
+            self.mistake_until_s = None;
+            match self.pending {
+                Some((at, Intent::Rest)) if now_s >= at => {
+                    self.pending = None;
+                    self.apply(Intent::Rest);
+                }
+                Some((_, Intent::Rest)) => {}
+                _ if self.attempting != Intent::Rest => {
+                    let r = self.reaction_s();
+                    self.pending = Some((now_s + r, Intent::Rest));
+                }
+                _ => self.pending = None,
+            }
+            return;
+        }
         if self
             .chord_from
             .is_some_and(|(m, since)| m != mode || now_s - since > CHORD_GIVE_UP_S)
@@ -399,14 +425,14 @@ mod tests {
     fn the_pilot_attempts_the_bound_gesture_after_a_reaction_time() {
         let (mut p, control) = pilot();
         let goals = [goal(Dof::BaseLinear, 1.0)];
-        p.update(0.0, Mode::ArmDrive, &mapping(), &goals);
+        p.update(0.0, true, Mode::ArmDrive, &mapping(), &goals);
         assert_eq!(
             control.get(Arm::Left).gesture,
             Gesture::Rest,
             "not before reacting"
         );
         for k in 1..=50 {
-            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+            p.update(0.04 * k as f64, true, Mode::ArmDrive, &mapping(), &goals);
         }
         assert_eq!(control.get(Arm::Left).gesture, Gesture::WristFlexion);
         assert_eq!(control.get(Arm::Right).gesture, Gesture::Rest);
@@ -419,13 +445,13 @@ mod tests {
         let (mut p, control) = pilot();
         let goals = [goal(Dof::Lift, 0.3)];
         for k in 0..50 {
-            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+            p.update(0.04 * k as f64, true, Mode::ArmDrive, &mapping(), &goals);
         }
         assert_eq!(p.attempting(), Intent::ModeChord);
         assert_eq!(control.get(Arm::Right).gesture, Gesture::WristExtension);
         // the mode changed: relax, then lift up
         for k in 50..150 {
-            p.update(0.04 * k as f64, Mode::ArmGripper, &mapping(), &goals);
+            p.update(0.04 * k as f64, true, Mode::ArmGripper, &mapping(), &goals);
         }
         assert_eq!(
             p.attempting(),
@@ -474,7 +500,7 @@ mod tests {
         let mut held = Vec::new();
         for k in 0..400 {
             let t = 0.01 * k as f64;
-            p.update(t, Mode::ArmDrive, &mapping(), &goals);
+            p.update(t, true, Mode::ArmDrive, &mapping(), &goals);
             held.push((t, control.get(Arm::Left).gesture == Gesture::WristFlexion));
         }
         let first = held.iter().position(|(_, h)| *h).expect("an attempt");
@@ -484,6 +510,32 @@ mod tests {
             (hold_s - 2.0).abs() < 0.02,
             "held {hold_s} s from {}",
             held[first].0
+        );
+    }
+
+    #[test]
+    fn when_the_robot_is_stopped_the_pilot_relaxes_and_waits() {
+        let (mut p, control) = pilot();
+        let goals = [goal(Dof::BaseLinear, 3.0)];
+        for k in 0..50 {
+            p.update(0.04 * k as f64, true, Mode::ArmDrive, &mapping(), &goals);
+        }
+        assert_eq!(control.get(Arm::Left).gesture, Gesture::WristFlexion);
+        for k in 50..100 {
+            p.update(0.04 * k as f64, false, Mode::ArmDrive, &mapping(), &goals);
+        }
+        assert_eq!(
+            control.get(Arm::Left).gesture,
+            Gesture::Rest,
+            "relaxed while stopped"
+        );
+        for k in 100..150 {
+            p.update(0.04 * k as f64, true, Mode::ArmDrive, &mapping(), &goals);
+        }
+        assert_eq!(
+            control.get(Arm::Left).gesture,
+            Gesture::WristFlexion,
+            "goes on when live"
         );
     }
 
@@ -500,7 +552,7 @@ mod tests {
         let goals = [goal(Dof::BaseLinear, 1.0)];
         let mut seen = Vec::new();
         for k in 0..200 {
-            p.update(0.04 * k as f64, Mode::ArmDrive, &mapping(), &goals);
+            p.update(0.04 * k as f64, true, Mode::ArmDrive, &mapping(), &goals);
             seen.push(control.get(Arm::Left).gesture);
         }
         assert!(seen.contains(&Gesture::WristExtension), "the wrong gesture");

@@ -93,8 +93,16 @@ impl TaskPilot {
         &self.pilot
     }
 
-    /// One look at the robot and the screen (mode, bindings), every stride.
-    pub fn update(&mut self, now_s: f64, sim: &SimRobot, mode: Mode, mapping: &ModeMapping) {
+    /// One look at the robot and the screen (mode, bindings, whether gestures move the robot),
+    /// every stride.
+    pub fn update(
+        &mut self,
+        now_s: f64,
+        sim: &SimRobot,
+        live: bool,
+        mode: Mode,
+        mapping: &ModeMapping,
+    ) {
         let goals = match self.plan.get(self.done) {
             Some(sub) => {
                 let goals = goals_for(sub, sim);
@@ -117,6 +125,6 @@ impl TaskPilot {
             }
             None => Vec::new(),
         };
-        self.pilot.update(now_s, mode, mapping, &goals);
+        self.pilot.update(now_s, live, mode, mapping, &goals);
     }
 }

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use crate::signal::SignalSource;
 use crate::signal::open::{FileSpec, open_file};
-use crate::signal::sim::{Donning, SimControl, SimulatedSleeves, SleevesConfig};
+use chrono::NaiveDate;
+
+use crate::signal::sim::{SimControl, SimulatedSleeves, day_config};
 
 /// A source the TUI can open as often as it needs.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,18 +24,23 @@ pub enum SourceSpec {
 }
 
 impl SourceSpec {
-    /// Opens a new stream; with the simulated sleeves also their control handle.
-    pub fn open(&self) -> anyhow::Result<(Box<dyn SignalSource>, Option<SimControl>)> {
+    /// Opens a new stream for the clinic day `date`; with the simulated sleeves also their
+    /// control handle. The simulated participant wears the day's donning (`sim::day_config`),
+    /// the same the CLI's `collect`, `motion-test` and `live` use, so models trained from either
+    /// decode the other's streams.
+    pub fn open(
+        &self,
+        date: NaiveDate,
+    ) -> anyhow::Result<(Box<dyn SignalSource>, Option<SimControl>)> {
         match self {
             SourceSpec::Sim {
                 seed,
                 faults,
                 mains_hz,
             } => {
-                let mut cfg = SleevesConfig::demo(*seed);
-                cfg.mains_hz = *mains_hz;
+                let mut cfg = day_config(*seed, date, *mains_hz);
                 if *faults {
-                    cfg.donning = Donning::random(*seed).with_demo_faults(*seed);
+                    cfg.donning = cfg.donning.clone().with_demo_faults(*seed);
                 }
                 let sleeves = SimulatedSleeves::new(cfg)?;
                 let control = sleeves.control();
@@ -73,11 +80,12 @@ mod tests {
             faults: true,
             mains_hz: 50.0,
         };
-        let (a, ctl) = spec.open().unwrap();
-        let (b, _) = spec.open().unwrap();
+        let day: NaiveDate = "2026-12-16".parse().unwrap();
+        let (a, ctl) = spec.open(day).unwrap();
+        let (b, _) = spec.open(day).unwrap();
         assert_eq!(a.info().n_channels, 256);
         assert_eq!(a.info(), b.info());
         assert!(ctl.is_some());
-        assert!(SourceSpec::file("/nonexistent.rhd").open().is_err());
+        assert!(SourceSpec::file("/nonexistent.rhd").open(day).is_err());
     }
 }

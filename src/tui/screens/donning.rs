@@ -72,7 +72,7 @@ impl DonningScreen {
             self.message = Some(("no live stream in this mode".into(), false));
             return;
         };
-        let started = spec.open().and_then(|(source, _)| {
+        let started = spec.open(ctx.setup.today).and_then(|(source, _)| {
             let mut sink = AcquisitionSink::for_donning(tx, generation);
             Ok(Acquisition::spawn(
                 source,

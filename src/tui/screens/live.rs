@@ -160,7 +160,7 @@ impl LiveScreen {
             .source
             .clone()
             .ok_or("no signal source: the trial cannot start")?;
-        let (source, control) = spec.open().map_err(|e| format!("{e:#}"))?;
+        let (source, control) = spec.open(ctx.setup.today).map_err(|e| format!("{e:#}"))?;
         let seed = spec.sim_seed().unwrap_or(0);
         let (source, pilot): (Box<dyn SignalSource>, _) = match control {
             Some(c) => {

@@ -123,7 +123,7 @@ impl MotionTestScreen {
             .source
             .clone()
             .ok_or("no signal source: the test cannot start")?;
-        let (source, control) = spec.open().map_err(|e| format!("{e:#}"))?;
+        let (source, control) = spec.open(ctx.setup.today).map_err(|e| format!("{e:#}"))?;
         let (source, sim): (Box<dyn SignalSource>, _) = match control {
             Some(c) => {
                 let follower = FollowerConfig {

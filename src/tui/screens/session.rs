@@ -196,7 +196,7 @@ impl SessionScreen {
             .ok_or("no signal source: the session cannot start")?;
         let store = ctx.store()?;
         let paths = ctx.paths()?;
-        let (source, control) = spec.open().map_err(|e| format!("{e:#}"))?;
+        let (source, control) = spec.open(ctx.setup.today).map_err(|e| format!("{e:#}"))?;
         let (source, sim): (Box<dyn SignalSource>, _) = match control {
             Some(c) => {
                 let follower = FollowerConfig {
