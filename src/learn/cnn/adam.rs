@@ -1,6 +1,7 @@
 //! Adam exactly as `torch.optim.Adam` with defaults (no weight decay, no amsgrad).
 
 use super::model::{Dims, Params};
+use super::simd::simd_fn;
 
 /// Adam hyper-parameters; `Default` is PyTorch's.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,6 +52,7 @@ pub(crate) fn corrections(cfg: &AdamConfig, step: i32) -> (f32, f32) {
     ((cfg.lr as f64 / bc1) as f32, bc2.sqrt() as f32)
 }
 
+simd_fn! {
 /// One Adam update of a slice, in torch's order of operations:
 /// `m ← β1 m + (1−β1) g; v ← β2 v + (1−β2) g²; p ← p − step_size · m / (√v / √bc2 + eps)`.
 pub(crate) fn update(
@@ -69,4 +71,5 @@ pub(crate) fn update(
         let denom = v.sqrt() / bc2_sqrt + cfg.eps;
         *p -= step_size * *m / denom;
     }
+}
 }

@@ -3,50 +3,39 @@
 //! batch, and the caller adds them up.
 
 use super::INPUT_LEN;
+use super::simd::{select, simd_fn};
 
 /// PyTorch's BatchNorm eps.
 pub(crate) const EPS: f32 = 1e-5;
 /// PyTorch's BatchNorm momentum of the running stats.
 pub(crate) const MOMENTUM: f32 = 0.1;
 
-/// Per-channel `(Σx, Σx²)` of a channel-major `[c, n]` tensor, in f64 so that the variance
-/// `E[x²] − E[x]²` keeps its precision.
+simd_fn! {
+/// Per-channel `(Σx, Σx²)` of a channel-major `[c, n]` tensor: f32 partial sums over
+/// `LANES` lanes of each window, added up in f64 so that the variance `E[x²] − E[x]²` keeps
+/// its precision.
 pub(crate) fn channel_sums(y: &[f32], c: usize, n: usize, sums: &mut [(f64, f64)]) {
     for (row, s) in y[..c * n].chunks_exact(n).zip(sums.iter_mut()) {
         let (mut a, mut b) = (0.0f64, 0.0f64);
-        for ch in row.chunks(INPUT_LEN) {
-            let (sa, sb) = lane_sums(ch, |v| (v, v * v));
-            a += sa as f64;
-            b += sb as f64;
+        for win in row.chunks_exact(INPUT_LEN) {
+            let (mut pa, mut pb) = ([0.0f32; LANES], [0.0f32; LANES]);
+            for ch in win.chunks_exact(LANES) {
+                for l in 0..LANES {
+                    pa[l] += ch[l];
+                    pb[l] += ch[l] * ch[l];
+                }
+            }
+            a += pa.iter().sum::<f32>() as f64;
+            b += pb.iter().sum::<f32>() as f64;
         }
         *s = (a, b);
     }
 }
+}
 
 /// Lanes of the reductions below: independent partial sums, so the compiler vectorises them
-/// (a single f32 accumulator forces sequential adds).
+/// (a single f32 accumulator forces sequential adds). `INPUT_LEN` is a multiple.
 const LANES: usize = 16;
-
-/// `(Σ f(x).0, Σ f(x).1)` over a short slice, in `LANES` partial sums.
-#[inline]
-fn lane_sums(xs: &[f32], f: impl Fn(f32) -> (f32, f32)) -> (f32, f32) {
-    let (mut a, mut b) = ([0.0f32; LANES], [0.0f32; LANES]);
-    let mut it = xs.chunks_exact(LANES);
-    for ch in &mut it {
-        for l in 0..LANES {
-            let (u, v) = f(ch[l]);
-            a[l] += u;
-            b[l] += v;
-        }
-    }
-    let (mut sa, mut sb) = (a.iter().sum::<f32>(), b.iter().sum::<f32>());
-    for &x in it.remainder() {
-        let (u, v) = f(x);
-        sa += u;
-        sb += v;
-    }
-    (sa, sb)
-}
 
 /// Batch statistics of one BatchNorm layer in train mode.
 #[derive(Clone, Debug, Default)]
@@ -120,6 +109,7 @@ pub(crate) fn eval_affine(
     (scale, shift)
 }
 
+simd_fn! {
 /// `out = relu(y·scale + shift)` per channel, channel-major in and out.
 pub(crate) fn affine_relu(y: &[f32], scale: &[f32], shift: &[f32], n: usize, out: &mut [f32]) {
     for (ch, (yr, or)) in y.chunks_exact(n).zip(out.chunks_exact_mut(n)).enumerate() {
@@ -129,7 +119,9 @@ pub(crate) fn affine_relu(y: &[f32], scale: &[f32], shift: &[f32], n: usize, out
         }
     }
 }
+}
 
+simd_fn! {
 /// `flat[b, ch·HW + p] = relu(y[ch, b·HW + p]·scale + shift)`: the fused BN+ReLU that also
 /// flattens to PyTorch's `[B, C·H·W]` order for the fully connected layer.
 pub(crate) fn affine_relu_flat(
@@ -152,6 +144,7 @@ pub(crate) fn affine_relu_flat(
         }
     }
 }
+}
 
 /// Where an activation and its gradient live: channel-major `[C, B·HW]` or flat `[B, C·HW]`.
 #[derive(Clone, Copy)]
@@ -161,7 +154,7 @@ pub(crate) enum Layout {
 }
 
 /// Offset of value `p` of window `b`, channel `ch`.
-#[inline]
+#[inline(always)]
 fn at(layout: Layout, c: usize, n: usize, ch: usize, b: usize) -> usize {
     match layout {
         Layout::ChannelMajor => ch * n + b * INPUT_LEN,
@@ -169,6 +162,7 @@ fn at(layout: Layout, c: usize, n: usize, ch: usize, b: usize) -> usize {
     }
 }
 
+simd_fn! {
 /// Backward, first half: per-channel partial `(Σg, Σg·x̂)` with `g = da·[a > 0]` (the ReLU
 /// gradient) and `x̂ = (y − mean)·inv_std`. `da` and `a` are in `layout`, `y` channel-major.
 #[allow(clippy::too_many_arguments)]
@@ -201,19 +195,20 @@ pub(crate) fn backward_sums(
                 .zip(y.chunks_exact(LANES))
             {
                 for l in 0..LANES {
-                    let g = if a[l] > 0.0 { da[l] } else { 0.0 };
+                    let g = select(a[l] > 0.0, da[l]);
                     pg[l] += g;
-                    pgx[l] += g * (y[l] - mean) * inv;
+                    pgx[l] += g * (y[l] - mean);
                 }
             }
-            let (pg, pgx) = (pg.iter().sum::<f32>(), pgx.iter().sum::<f32>());
-            sg += pg as f64;
-            sgx += pgx as f64;
+            sg += pg.iter().sum::<f32>() as f64;
+            sgx += pgx.iter().sum::<f32>() as f64;
         }
-        *s = (sg, sgx);
+        *s = (sg, sgx * inv as f64);
     }
 }
+}
 
+simd_fn! {
 /// Backward, second half: `dy = γ·inv_std·(g − Σg/M − x̂·Σg·x̂/M)` written over `y`
 /// (channel-major), from the batch totals `(Σg, Σg·x̂)`.
 #[allow(clippy::too_many_arguments)]
@@ -240,10 +235,11 @@ pub(crate) fn backward_input(
             let yo = ch * n + b * INPUT_LEN;
             let (da, a) = (&da[o..o + INPUT_LEN], &a[o..o + INPUT_LEN]);
             for ((y, &d), &a) in y[yo..yo + INPUT_LEN].iter_mut().zip(da).zip(a) {
-                let g = if a > 0.0 { d } else { 0.0 };
+                let g = select(a > 0.0, d);
                 let xh = (*y - mean) * inv;
                 *y = k * (g - mg - xh * mgx);
             }
         }
     }
+}
 }

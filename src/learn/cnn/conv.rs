@@ -1,8 +1,173 @@
-//! 3×3 convolutions with padding 1 on the 8×16 grid, as im2col + GEMM, with channel-major
-//! activations `[C, B·H·W]` (row `c`, column `b·128 + y·16 + x`).
+//! 3×3 convolutions with padding 1 on the 8×16 grid, channel-major activations `[C, B·H·W]`
+//! (row `c`, column `b·128 + y·16 + x`).
+//!
+//! Two implementations behind one interface: the direct AVX-512 kernels (`conv_direct`,
+//! `conv_wgrad`) where the CPU has AVX-512F, else im2col + the `gemm` crate. [`Weights`] holds
+//! the weights prepared for whichever runs here.
 
 use super::gemm_f32::{Mat, matmul};
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
+#[cfg(target_arch = "x86_64")]
+use super::{conv_direct, conv_direct::Packed, conv_wgrad};
+
+/// Buffers of the convolutions: the direct kernels' input tile, or the fallback's im2col.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Scratch {
+    halo: Vec<f32>,
+    col: Vec<f32>,
+}
+
+/// The weights of one convolution (`c_in → c_out`), prepared for the implementation in use.
+#[derive(Clone, Debug)]
+pub(crate) enum Weights {
+    #[cfg(target_arch = "x86_64")]
+    Direct(Packed),
+    /// Row-major `[c_out, c_in·9]` for the im2col GEMM.
+    Gemm {
+        w: Vec<f32>,
+        c_out: usize,
+        c_in: usize,
+    },
+}
+
+impl Weights {
+    /// The forward convolution of PyTorch `[c_out, c_in, 3, 3]` weights.
+    pub fn forward(w: &[f32], c_out: usize, c_in: usize) -> Weights {
+        let mut ws = Weights::empty();
+        ws.set_forward(w, c_out, c_in);
+        ws
+    }
+
+    /// Prepared for nothing yet (no allocation).
+    pub fn empty() -> Weights {
+        #[cfg(target_arch = "x86_64")]
+        if conv_direct::available() {
+            return Weights::Direct(Packed::default());
+        }
+        Weights::Gemm {
+            w: Vec::new(),
+            c_out: 0,
+            c_in: 0,
+        }
+    }
+
+    /// `(c_out, c_in)` of the convolution these weights compute.
+    pub fn shape(&self) -> (usize, usize) {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Weights::Direct(p) => p.shape(),
+            Weights::Gemm { c_out, c_in, .. } => (*c_out, *c_in),
+        }
+    }
+
+    /// Re-prepares for the forward convolution, reusing the allocation.
+    pub fn set_forward(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Weights::Direct(p) => p.forward(w, c_out, c_in),
+            Weights::Gemm {
+                w: dst,
+                c_out: o,
+                c_in: i,
+            } => {
+                dst.clear();
+                dst.extend_from_slice(w);
+                (*o, *i) = (c_out, c_in);
+            }
+        }
+    }
+
+    /// Re-prepares for the input-gradient convolution of the same weights (`c_out → c_in`,
+    /// kernel flipped), reusing the allocation.
+    pub fn set_input_grad(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Weights::Direct(p) => p.input_grad(w, c_out, c_in),
+            Weights::Gemm {
+                w: dst,
+                c_out: o,
+                c_in: i,
+            } => {
+                dst.resize(w.len(), 0.0);
+                flip_transpose(w, c_out, c_in, dst);
+                (*o, *i) = (c_in, c_out);
+            }
+        }
+    }
+}
+
+/// `out[co, :] = bias[co] (or 0) + conv(x)[co, :]` over `windows` windows.
+pub(crate) fn forward(
+    w: &Weights,
+    bias: Option<&[f32]>,
+    x: &[f32],
+    windows: usize,
+    out: &mut [f32],
+    s: &mut Scratch,
+) {
+    match w {
+        #[cfg(target_arch = "x86_64")]
+        Weights::Direct(p) => conv_direct::conv3x3(p, bias, x, windows, out, &mut s.halo),
+        Weights::Gemm { w, c_out, c_in } => {
+            let n = windows * INPUT_LEN;
+            s.col.resize(c_in * 9 * n, 0.0);
+            im2col(x, *c_in, n, &mut s.col);
+            for (co, row) in out[..c_out * n].chunks_exact_mut(n).enumerate() {
+                row.fill(bias.map_or(0.0, |b| b[co]));
+            }
+            let k = c_in * 9;
+            matmul(
+                *c_out,
+                n,
+                k,
+                out,
+                n,
+                true,
+                Mat::rows(w, k),
+                Mat::rows(&s.col, n),
+            );
+        }
+    }
+}
+
+/// Weight and bias gradients of the convolution `w` (forward weights) of input `x`:
+/// `dw += dy ⋆ x`, `db += Σ dy`.
+pub(crate) fn backward_params(
+    w: &Weights,
+    dy: &[f32],
+    x: &[f32],
+    windows: usize,
+    (dw, db): (&mut [f32], &mut [f32]),
+    s: &mut Scratch,
+) {
+    let n = windows * INPUT_LEN;
+    let (c_out, c_in) = w.shape();
+    match w {
+        #[cfg(target_arch = "x86_64")]
+        Weights::Direct(_) => conv_wgrad::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.halo),
+        Weights::Gemm { .. } => {
+            let k = c_in * 9;
+            s.col.resize(k * n, 0.0);
+            im2col(x, c_in, n, &mut s.col);
+            let (dy_m, col) = (Mat::rows(dy, n), Mat::rows_t(&s.col, n));
+            matmul(c_out, k, n, dw, k, true, dy_m, col);
+        }
+    }
+    for (row, g) in dy[..c_out * n].chunks_exact(n).zip(db.iter_mut()) {
+        *g += row.iter().sum::<f32>();
+    }
+}
+
+/// `dx = conv(dy)` with input-gradient weights ([`Weights::set_input_grad`]).
+pub(crate) fn backward_input(
+    wt: &Weights,
+    dy: &[f32],
+    windows: usize,
+    dx: &mut [f32],
+    s: &mut Scratch,
+) {
+    forward(wt, None, dy, windows, dx, s);
+}
 
 /// im2col of `input` (`[c, n]`, `n = windows·INPUT_LEN`) into `col` (`[c·9, n]`): row
 /// `ci·9 + ky·3 + kx` holds input channel `ci` shifted by `(ky−1, kx−1)`, zero outside the grid.
@@ -43,60 +208,9 @@ pub(crate) fn im2col(input: &[f32], c: usize, n: usize, col: &mut [f32]) {
     }
 }
 
-/// `out[co, :] = bias[co] + Σ_k w[co, k] · col[k, :]`: the convolution of an im2col'd input
-/// with weights `w` (`[c_out, k]`, PyTorch's `[c_out, c_in, 3, 3]`).
-pub(crate) fn conv_forward(
-    w: &[f32],
-    bias: &[f32],
-    col: &[f32],
-    k: usize,
-    n: usize,
-    out: &mut [f32],
-) {
-    let c_out = bias.len();
-    for (row, &b) in out[..c_out * n].chunks_exact_mut(n).zip(bias) {
-        row.fill(b);
-    }
-    matmul(
-        c_out,
-        n,
-        k,
-        out,
-        n,
-        true,
-        Mat::rows(w, k),
-        Mat::rows(col, n),
-    );
-}
-
-/// Weight and bias gradients of a convolution: `dw += dy · colᵀ`, `db += Σ_n dy`.
-pub(crate) fn conv_backward_params(
-    dy: &[f32],
-    col: &[f32],
-    c_out: usize,
-    k: usize,
-    n: usize,
-    dw: &mut [f32],
-    db: &mut [f32],
-) {
-    matmul(
-        c_out,
-        k,
-        n,
-        dw,
-        k,
-        true,
-        Mat::rows(dy, n),
-        Mat::rows_t(col, n),
-    );
-    for (row, g) in dy[..c_out * n].chunks_exact(n).zip(db.iter_mut()) {
-        *g += row.iter().sum::<f32>();
-    }
-}
-
 /// The weights of the input-gradient convolution: `wt[ci, co·9 + j] = w[co, ci, 8 − j]`, so that
 /// `dx = wt · im2col(dy)` (the transposed convolution of a stride-1, padding-1 3×3 kernel).
-pub(crate) fn flip_transpose(w: &[f32], c_out: usize, c_in: usize, wt: &mut [f32]) {
+fn flip_transpose(w: &[f32], c_out: usize, c_in: usize, wt: &mut [f32]) {
     for co in 0..c_out {
         for ci in 0..c_in {
             for j in 0..9 {
@@ -104,25 +218,4 @@ pub(crate) fn flip_transpose(w: &[f32], c_out: usize, c_in: usize, wt: &mut [f32
             }
         }
     }
-}
-
-/// `dx[ci, :] = Σ wt[ci, ·] · col_dy[·, :]` where `col_dy = im2col(dy)`.
-pub(crate) fn conv_backward_input(
-    wt: &[f32],
-    col_dy: &[f32],
-    c_in: usize,
-    k: usize,
-    n: usize,
-    dx: &mut [f32],
-) {
-    matmul(
-        c_in,
-        n,
-        k,
-        dx,
-        n,
-        false,
-        Mat::rows(wt, k),
-        Mat::rows(col_dy, n),
-    );
 }

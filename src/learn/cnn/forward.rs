@@ -1,28 +1,92 @@
 //! The forward pass in stages, shared by eval-mode prediction and the training step (which
 //! runs the BatchNorm statistics between stages across cores).
 
+use std::sync::OnceLock;
+
 use super::INPUT_LEN;
 use super::batchnorm::{affine_relu, affine_relu_flat, eval_affine};
-use super::conv::{conv_forward, im2col};
+use super::conv::{self, Weights};
 use super::linear;
-use super::model::{Cnn, Params};
+use super::model::{Cnn, Dims, Params};
 use super::workspace::Workspace;
 
-/// conv1 on `windows` windows of `xs`: `col1`, then `y1` (pre-BN).
-pub(crate) fn conv1(p: &Params, ws: &mut Workspace, xs: &[f32], windows: usize) {
-    let n = windows * INPUT_LEN;
-    // The input is one channel, so its row-major windows already are `[1, B·HW]`.
-    im2col(xs, 1, n, &mut ws.col1);
-    conv_forward(&p.conv1_w, &p.conv1_b, &ws.col1, 9, n, &mut ws.y1);
+/// The two convolutions' weights prepared for `conv` (once per training step; cached by a
+/// model for prediction).
+#[derive(Clone, Debug)]
+pub(crate) struct ConvWeights {
+    pub conv1: Weights,
+    pub conv2: Weights,
 }
 
-/// bn1+relu with `(scale, shift)`, then conv2: `a1`, `col2`, `y2` (pre-BN).
-pub(crate) fn block2(p: &Params, ws: &mut Workspace, windows: usize, scale: &[f32], shift: &[f32]) {
+impl ConvWeights {
+    pub fn new(p: &Params, d: Dims) -> ConvWeights {
+        let c = d.channels;
+        ConvWeights {
+            conv1: Weights::forward(&p.conv1_w, c, 1),
+            conv2: Weights::forward(&p.conv2_w, c, c),
+        }
+    }
+
+    /// Re-prepares from changed parameters, reusing the allocations.
+    pub fn update(&mut self, p: &Params, d: Dims) {
+        let c = d.channels;
+        self.conv1.set_forward(&p.conv1_w, c, 1);
+        self.conv2.set_forward(&p.conv2_w, c, c);
+    }
+}
+
+/// A model's [`ConvWeights`] for prediction: prepared on first use, dropped whenever the
+/// weights change. Derived from the weights, so ignored by `PartialEq`.
+#[derive(Clone, Default)]
+pub(crate) struct ConvCache(OnceLock<ConvWeights>);
+
+impl ConvCache {
+    pub fn get(&self, p: &Params, d: Dims) -> &ConvWeights {
+        self.0.get_or_init(|| ConvWeights::new(p, d))
+    }
+
+    pub fn clear(&mut self) {
+        self.0 = OnceLock::new();
+    }
+}
+
+impl PartialEq for ConvCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for ConvCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.get().is_some() {
+            "ConvCache(ready)"
+        } else {
+            "ConvCache(empty)"
+        })
+    }
+}
+
+/// conv1 on `windows` windows of `xs`: `y1` (pre-BN).
+pub(crate) fn conv1(p: &Params, cw: &ConvWeights, ws: &mut Workspace, xs: &[f32], windows: usize) {
+    // The input is one channel, so its row-major windows already are `[1, B·HW]`.
+    let b = Some(p.conv1_b.as_slice());
+    conv::forward(&cw.conv1, b, xs, windows, &mut ws.y1, &mut ws.conv);
+}
+
+/// bn1+relu with `(scale, shift)`, then conv2: `a1`, `y2` (pre-BN).
+pub(crate) fn block2(
+    p: &Params,
+    cw: &ConvWeights,
+    ws: &mut Workspace,
+    windows: usize,
+    scale: &[f32],
+    shift: &[f32],
+) {
     let n = windows * INPUT_LEN;
     let c = ws.dims.channels;
     affine_relu(&ws.y1[..c * n], scale, shift, n, &mut ws.a1[..c * n]);
-    im2col(&ws.a1, c, n, &mut ws.col2);
-    conv_forward(&p.conv2_w, &p.conv2_b, &ws.col2, c * 9, n, &mut ws.y2);
+    let b = Some(p.conv2_b.as_slice());
+    conv::forward(&cw.conv2, b, &ws.a1, windows, &mut ws.y2, &mut ws.conv);
 }
 
 /// bn2+relu+flatten with `(scale, shift)`, fc1+relu, fc2: `flat`, `h1`, logits in `probs`.
@@ -38,10 +102,11 @@ pub(crate) fn head(p: &Params, ws: &mut Workspace, windows: usize, scale: &[f32]
 pub(crate) fn eval(model: &Cnn, ws: &mut Workspace, xs: &[f32], windows: usize) {
     debug_assert!(ws.fits(model.dims, windows));
     let p = &model.params;
+    let cw = model.conv_weights();
     let (s1, t1) = eval_affine(&p.bn1_w, &p.bn1_b, &model.bn1.mean, &model.bn1.var);
     let (s2, t2) = eval_affine(&p.bn2_w, &p.bn2_b, &model.bn2.mean, &model.bn2.var);
-    conv1(p, ws, xs, windows);
-    block2(p, ws, windows, &s1, &t1);
+    conv1(p, cw, ws, xs, windows);
+    block2(p, cw, ws, windows, &s1, &t1);
     head(p, ws, windows, &s2, &t2);
     let k = model.dims.classes;
     linear::softmax_rows(&mut ws.probs[..windows * k], k);

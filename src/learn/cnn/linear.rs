@@ -2,7 +2,9 @@
 //! cross-entropy head.
 
 use super::gemm_f32::{Mat, matmul};
+use super::simd::simd_fn;
 
+simd_fn! {
 /// `y[b, :] = bias + x[b, :]·Wᵀ` for `rows` inputs of width `k`; `w` is `[bias.len(), k]`.
 pub(crate) fn forward(x: &[f32], w: &[f32], bias: &[f32], rows: usize, k: usize, y: &mut [f32]) {
     let m = bias.len();
@@ -22,11 +24,13 @@ pub(crate) fn forward(x: &[f32], w: &[f32], bias: &[f32], rows: usize, k: usize,
     }
     matmul(rows, m, k, y, m, true, Mat::rows(x, k), Mat::rows_t(w, k));
 }
+}
 
 /// Up to this many input rows, [`forward`] uses dot products instead of a GEMM.
 const DOT_ROWS: usize = 2;
 
 /// `Σ a·b` in 16 partial sums (vectorisable).
+#[inline(always)]
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     const L: usize = 16;
     let mut acc = [0.0f32; L];

@@ -37,12 +37,17 @@ mod adam;
 mod batchnorm;
 pub mod bench;
 mod conv;
+#[cfg(target_arch = "x86_64")]
+mod conv_direct;
+#[cfg(target_arch = "x86_64")]
+mod conv_wgrad;
 mod error;
 mod forward;
 mod gemm_f32;
 mod linear;
 mod model;
 mod safetensors_io;
+mod simd;
 mod train;
 mod workspace;
 

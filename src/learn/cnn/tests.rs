@@ -171,8 +171,28 @@ fn to_channel_major(v: &[f64], c: usize, b: usize) -> Vec<f32> {
 
 // ---------- per-layer checks ----------
 
+/// Both convolution implementations: the one this CPU selects, and im2col + GEMM.
+fn conv_implementations() -> [conv::Weights; 2] {
+    let gemm = conv::Weights::Gemm {
+        w: Vec::new(),
+        c_out: 0,
+        c_in: 0,
+    };
+    [conv::Weights::empty(), gemm]
+}
+
 #[test]
 fn conv_forward_and_gradients_match_reference() {
+    // 3 output channels and 2 input channels: partial tiles of the direct kernels.
+    for (fwd, mut wt) in conv_implementations()
+        .into_iter()
+        .zip(conv_implementations())
+    {
+        check_conv(fwd, &mut wt);
+    }
+}
+
+fn check_conv(mut fwd: conv::Weights, wt: &mut conv::Weights) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
     let (b, ci, co) = (2, 2, 3);
     let n = b * INPUT_LEN;
@@ -182,22 +202,20 @@ fn conv_forward_and_gradients_match_reference() {
     let r = rand_vec(&mut rng, b * co * INPUT_LEN, 1.0); // dL/dy, NCHW
 
     let xc = to_channel_major(&x, ci, b);
-    let mut col = vec![0.0f32; ci * 9 * n];
-    conv::im2col(&xc, ci, n, &mut col);
+    let mut scratch = conv::Scratch::default();
+    fwd.set_forward(&f32s(&w), co, ci);
     let mut y = vec![0.0f32; co * n];
-    conv::conv_forward(&f32s(&w), &f32s(&bias), &col, ci * 9, n, &mut y);
+    let bias32 = f32s(&bias);
+    conv::forward(&fwd, Some(&bias32), &xc, b, &mut y, &mut scratch);
     let want = ref_conv(&x, &w, &bias, b, ci);
     assert_close("conv forward", &to_nchw(&y, co, b), &want, 1e-4);
 
     let rc = to_channel_major(&r, co, b);
     let (mut dw, mut db) = (vec![0.0f32; w.len()], vec![0.0f32; co]);
-    conv::conv_backward_params(&rc, &col, co, ci * 9, n, &mut dw, &mut db);
-    let mut wt = vec![0.0f32; w.len()];
-    conv::flip_transpose(&f32s(&w), co, ci, &mut wt);
-    let mut col_dy = vec![0.0f32; co * 9 * n];
-    conv::im2col(&rc, co, n, &mut col_dy);
+    conv::backward_params(&fwd, &rc, &xc, b, (&mut dw, &mut db), &mut scratch);
+    wt.set_input_grad(&f32s(&w), co, ci);
     let mut dx = vec![0.0f32; ci * n];
-    conv::conv_backward_input(&wt, &col_dy, ci, co * 9, n, &mut dx);
+    conv::backward_input(wt, &rc, b, &mut dx, &mut scratch);
 
     let loss = |x: &[f64], w: &[f64], bias: &[f64]| {
         ref_conv(x, w, bias, b, ci)

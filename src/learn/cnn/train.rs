@@ -6,9 +6,10 @@ use super::adam::{self, AdamConfig, AdamState};
 use super::batchnorm::{self, BatchStats, Layout};
 use super::conv;
 use super::error::CnnError;
-use super::forward;
+use super::forward::{self, ConvWeights};
 use super::linear;
 use super::model::{Cnn, PARAM_NAMES, Params, check_batch};
+use super::simd;
 use super::workspace::Workspace;
 
 /// One core's share of a batch: its windows, buffers and gradient sums.
@@ -27,8 +28,10 @@ pub struct Trainer {
     state: AdamState,
     threads: usize,
     parts: Vec<Part>,
-    /// conv2's flipped, transposed weights for its input gradient.
-    conv2_wt: Vec<f32>,
+    /// The convolutions' weights prepared for this step's forward pass.
+    conv: ConvWeights,
+    /// conv2's weights prepared for its input gradient.
+    conv2_wt: conv::Weights,
     /// Whether `parts[0].grads` holds the gradient of the last batch.
     have_grads: bool,
 }
@@ -76,7 +79,8 @@ impl Trainer {
             adam,
             threads: threads.clamp(1, 2),
             parts: Vec::new(),
-            conv2_wt: vec![0.0; d.channels * d.channels * 9],
+            conv: ConvWeights::new(&model.params, d),
+            conv2_wt: conv::Weights::empty(),
             have_grads: false,
             model,
         }
@@ -165,15 +169,16 @@ impl Trainer {
         let c = d.channels;
         let count = b * INPUT_LEN;
         let model = &mut self.model;
-        conv::flip_transpose(&model.params.conv2_w, c, c, &mut self.conv2_wt);
-        let wt = &self.conv2_wt;
+        self.conv.update(&model.params, d);
+        self.conv2_wt.set_input_grad(&model.params.conv2_w, c, c);
+        let (cw, wt) = (&self.conv, &self.conv2_wt);
 
         // Phase 1: conv1, partial bn1 statistics.
         let p = &model.params;
         let sums = add_sums(on_parts(&mut self.parts, |part| {
             let n = part.len * INPUT_LEN;
             let x = &xs[part.start * INPUT_LEN..(part.start + part.len) * INPUT_LEN];
-            forward::conv1(p, &mut part.ws, x, part.len);
+            forward::conv1(p, cw, &mut part.ws, x, part.len);
             let mut s = vec![(0.0, 0.0); c];
             batchnorm::channel_sums(&part.ws.y1, c, n, &mut s);
             s
@@ -192,7 +197,7 @@ impl Trainer {
         let p = &model.params;
         let sums = add_sums(on_parts(&mut self.parts, |part| {
             let n = part.len * INPUT_LEN;
-            forward::block2(p, &mut part.ws, part.len, &st1.scale, &st1.shift);
+            forward::block2(p, cw, &mut part.ws, part.len, &st1.scale, &st1.shift);
             let mut s = vec![(0.0, 0.0); c];
             batchnorm::channel_sums(&part.ws.y2, c, n, &mut s);
             s
@@ -256,7 +261,6 @@ impl Trainer {
         // Phase 4: bn2 backward, conv2 backward, partial bn1 backward sums.
         let out = on_parts(&mut self.parts, |part| {
             let (ws, g, len) = (&mut part.ws, &mut part.grads, part.len);
-            let n = len * INPUT_LEN;
             let gamma = &p.bn2_w;
             batchnorm::backward_input(
                 &ws.dflat,
@@ -269,17 +273,10 @@ impl Trainer {
                 c,
                 len,
             );
-            conv::conv_backward_params(
-                &ws.y2,
-                &ws.col2,
-                c,
-                c * 9,
-                n,
-                &mut g.conv2_w,
-                &mut g.conv2_b,
-            );
-            conv::im2col(&ws.y2, c, n, &mut ws.col2);
-            conv::conv_backward_input(wt, &ws.col2, c, c * 9, n, &mut ws.da1);
+            let (dy2, s) = (&ws.y2, &mut ws.conv);
+            let grads = (g.conv2_w.as_mut_slice(), g.conv2_b.as_mut_slice());
+            conv::backward_params(&cw.conv2, dy2, &ws.a1, len, grads, s);
+            conv::backward_input(wt, dy2, len, &mut ws.da1, s);
             let mut s = vec![(0.0, 0.0); c];
             batchnorm::backward_sums(
                 &ws.da1,
@@ -298,7 +295,7 @@ impl Trainer {
         // Phase 5: bn1 backward, conv1 weight gradients.
         on_parts(&mut self.parts, |part| {
             let (ws, g, len) = (&mut part.ws, &mut part.grads, part.len);
-            let n = len * INPUT_LEN;
+            let x = &xs[part.start * INPUT_LEN..(part.start + len) * INPUT_LEN];
             batchnorm::backward_input(
                 &ws.da1,
                 &ws.a1,
@@ -310,7 +307,8 @@ impl Trainer {
                 c,
                 len,
             );
-            conv::conv_backward_params(&ws.y1, &ws.col1, c, 9, n, &mut g.conv1_w, &mut g.conv1_b);
+            let grads = (g.conv1_w.as_mut_slice(), g.conv1_b.as_mut_slice());
+            conv::backward_params(&cw.conv1, &ws.y1, x, len, grads, &mut ws.conv);
         });
 
         // Sum the parts' gradients into the first; BatchNorm's γ/β gradients are the totals.
@@ -318,9 +316,7 @@ impl Trainer {
         let g0 = &mut first[0].grads;
         for other in rest {
             for (t, o) in g0.tensors_mut().into_iter().zip(other.grads.tensors()) {
-                for (a, v) in t.iter_mut().zip(o) {
-                    *a += v;
-                }
+                simd::add_into(t, o);
             }
         }
         for (ch, (sg, sgx)) in tot1.iter().enumerate() {
@@ -352,5 +348,6 @@ impl Trainer {
         {
             adam::update(&cfg, step_size, bc2, p, g, m, v);
         }
+        self.model.conv_cache.clear();
     }
 }

@@ -2,6 +2,7 @@
 //! training step or a prediction allocates nothing.
 
 use super::INPUT_LEN;
+use super::conv::Scratch;
 use super::model::Dims;
 
 /// Activations and their gradients for `capacity` windows. Conv-stack tensors are
@@ -10,14 +11,10 @@ use super::model::Dims;
 pub(crate) struct Workspace {
     pub dims: Dims,
     pub capacity: usize,
-    /// im2col of the input, `[9, B·HW]`.
-    pub col1: Vec<f32>,
     /// conv1 output (pre-BN), `[C, B·HW]`; overwritten by its gradient in backward.
     pub y1: Vec<f32>,
     /// relu(bn1(y1)), `[C, B·HW]`.
     pub a1: Vec<f32>,
-    /// im2col of `a1`, `[C·9, B·HW]`; reused for the im2col of conv2's output gradient.
-    pub col2: Vec<f32>,
     /// conv2 output (pre-BN), `[C, B·HW]`; overwritten by its gradient in backward.
     pub y2: Vec<f32>,
     /// relu(bn2(y2)) flattened, `[B, C·HW]`.
@@ -34,6 +31,8 @@ pub(crate) struct Workspace {
     pub dflat: Vec<f32>,
     /// d loss / d a1, `[C, B·HW]`.
     pub da1: Vec<f32>,
+    /// The convolutions' own buffers.
+    pub conv: Scratch,
 }
 
 impl Workspace {
@@ -43,10 +42,8 @@ impl Workspace {
         Workspace {
             dims,
             capacity,
-            col1: vec![0.0; 9 * n],
             y1: vec![0.0; c * n],
             a1: vec![0.0; c * n],
-            col2: vec![0.0; c * 9 * n],
             y2: vec![0.0; c * n],
             flat: vec![0.0; c * n],
             h1: vec![0.0; capacity * dims.hidden],
@@ -55,6 +52,7 @@ impl Workspace {
             dh1: vec![0.0; capacity * dims.hidden],
             dflat: vec![0.0; c * n],
             da1: vec![0.0; c * n],
+            conv: Scratch::default(),
         }
     }
 

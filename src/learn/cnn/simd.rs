@@ -1,0 +1,48 @@
+//! Runtime selection of AVX-512 for the element-wise passes.
+//!
+//! The crate is built for baseline x86-64, so the compiler vectorises plain loops with 4-lane
+//! SSE2 at best. [`simd_fn!`] compiles a function's body twice, once inside a
+//! `#[target_feature(enable = "avx512f")]` wrapper (the body is `#[inline(always)]`, so it is
+//! vectorised 16 lanes wide there) and once for the baseline, and picks one per call.
+
+/// Defines a function whose body runs compiled for AVX-512F on CPUs that have it.
+macro_rules! simd_fn {
+    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$m])*
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn imp($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx512($($arg: $ty),*) $(-> $ret)? {
+                    imp($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: this CPU has the feature `avx512` is compiled for.
+                    return unsafe { avx512($($arg),*) };
+                }
+            }
+            imp($($arg),*)
+        }
+    };
+}
+
+pub(crate) use simd_fn;
+
+/// `x` where `keep`, else `+0.0`, without a branch (so that it vectorises).
+#[inline(always)]
+pub(crate) fn select(keep: bool, x: f32) -> f32 {
+    f32::from_bits(x.to_bits() & (keep as u32).wrapping_neg())
+}
+
+simd_fn! {
+/// `acc += x`, element-wise.
+pub(crate) fn add_into(acc: &mut [f32], x: &[f32]) {
+    for (a, v) in acc.iter_mut().zip(x) {
+        *a += v;
+    }
+}
+}
