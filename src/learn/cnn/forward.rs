@@ -35,14 +35,25 @@ impl ConvWeights {
     }
 }
 
-/// A model's [`ConvWeights`] for prediction: prepared on first use, dropped whenever the
-/// weights change. Derived from the weights, so ignored by `PartialEq`.
-#[derive(Clone, Default)]
-pub(crate) struct ConvCache(OnceLock<ConvWeights>);
+/// What eval-mode prediction derives from the weights once: the convolutions prepared for
+/// `conv`, and fc1's weights transposed (`[flat, hidden]`) for [`linear::forward_sparse_t`].
+#[derive(Clone, Debug)]
+pub(crate) struct Prepared {
+    pub conv: ConvWeights,
+    pub fc1_t: Vec<f32>,
+}
 
-impl ConvCache {
-    pub fn get(&self, p: &Params, d: Dims) -> &ConvWeights {
-        self.0.get_or_init(|| ConvWeights::new(p, d))
+/// A model's [`Prepared`] weights: made on first use, dropped whenever the weights change.
+/// Derived from the weights, so ignored by `PartialEq`.
+#[derive(Clone, Default)]
+pub(crate) struct PreparedCache(OnceLock<Prepared>);
+
+impl PreparedCache {
+    pub fn get(&self, p: &Params, d: Dims) -> &Prepared {
+        self.0.get_or_init(|| Prepared {
+            conv: ConvWeights::new(p, d),
+            fc1_t: linear::transpose(&p.fc1_w, d.hidden, d.flat()),
+        })
     }
 
     pub fn clear(&mut self) {
@@ -50,19 +61,20 @@ impl ConvCache {
     }
 }
 
-impl PartialEq for ConvCache {
+impl PartialEq for PreparedCache {
     fn eq(&self, _: &Self) -> bool {
         true
     }
 }
 
-impl std::fmt::Debug for ConvCache {
+impl std::fmt::Debug for PreparedCache {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.get().is_some() {
-            "ConvCache(ready)"
+        let state = if self.0.get().is_some() {
+            "ready"
         } else {
-            "ConvCache(empty)"
-        })
+            "empty"
+        };
+        write!(f, "PreparedCache({state})")
     }
 }
 
@@ -90,10 +102,23 @@ pub(crate) fn block2(
 }
 
 /// bn2+relu+flatten with `(scale, shift)`, fc1+relu, fc2: `flat`, `h1`, logits in `probs`.
-pub(crate) fn head(p: &Params, ws: &mut Workspace, windows: usize, scale: &[f32], shift: &[f32]) {
+/// With `fc1_t` (fc1's transposed weights), a single window's fc1 skips its zero inputs.
+pub(crate) fn head(
+    p: &Params,
+    fc1_t: Option<&[f32]>,
+    ws: &mut Workspace,
+    windows: usize,
+    scale: &[f32],
+    shift: &[f32],
+) {
     let d = ws.dims;
     affine_relu_flat(&ws.y2, scale, shift, d.channels, windows, &mut ws.flat);
-    linear::forward(&ws.flat, &p.fc1_w, &p.fc1_b, windows, d.flat(), &mut ws.h1);
+    match fc1_t {
+        Some(wt) if windows == 1 => {
+            linear::forward_sparse_t(&ws.flat[..d.flat()], wt, &p.fc1_b, &mut ws.h1)
+        }
+        _ => linear::forward(&ws.flat, &p.fc1_w, &p.fc1_b, windows, d.flat(), &mut ws.h1),
+    }
     linear::relu(&mut ws.h1[..windows * d.hidden]);
     linear::forward(&ws.h1, &p.fc2_w, &p.fc2_b, windows, d.hidden, &mut ws.probs);
 }
@@ -102,12 +127,12 @@ pub(crate) fn head(p: &Params, ws: &mut Workspace, windows: usize, scale: &[f32]
 pub(crate) fn eval(model: &Cnn, ws: &mut Workspace, xs: &[f32], windows: usize) {
     debug_assert!(ws.fits(model.dims, windows));
     let p = &model.params;
-    let cw = model.conv_weights();
+    let prep = model.prepared();
     let (s1, t1) = eval_affine(&p.bn1_w, &p.bn1_b, &model.bn1.mean, &model.bn1.var);
     let (s2, t2) = eval_affine(&p.bn2_w, &p.bn2_b, &model.bn2.mean, &model.bn2.var);
-    conv1(p, cw, ws, xs, windows);
-    block2(p, cw, ws, windows, &s1, &t1);
-    head(p, ws, windows, &s2, &t2);
+    conv1(p, &prep.conv, ws, xs, windows);
+    block2(p, &prep.conv, ws, windows, &s1, &t1);
+    head(p, Some(&prep.fc1_t), ws, windows, &s2, &t2);
     let k = model.dims.classes;
     linear::softmax_rows(&mut ws.probs[..windows * k], k);
 }

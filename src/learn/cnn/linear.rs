@@ -26,6 +26,42 @@ pub(crate) fn forward(x: &[f32], w: &[f32], bias: &[f32], rows: usize, k: usize,
 }
 }
 
+simd_fn! {
+/// `y = bias + x·Wᵀ` for one input row from the transposed weights `wt` (`[x.len(), m]`),
+/// skipping zero inputs. fc1 of one window is bound by reading its 8 MiB of weights, and after
+/// the ReLU about half of its inputs are zero, so skipping their weight rows halves it.
+pub(crate) fn forward_sparse_t(x: &[f32], wt: &[f32], bias: &[f32], y: &mut [f32]) {
+    const BLOCK: usize = 128;
+    let m = bias.len();
+    assert!(wt.len() >= x.len() * m && y.len() >= m);
+    for (jb, yb) in y[..m].chunks_mut(BLOCK).enumerate() {
+        let (j0, w) = (jb * BLOCK, yb.len());
+        let mut acc = [0.0f32; BLOCK];
+        acc[..w].copy_from_slice(&bias[j0..j0 + w]);
+        for (i, &xi) in x.iter().enumerate() {
+            if xi != 0.0 {
+                let row = &wt[i * m + j0..i * m + j0 + w];
+                for (a, &v) in acc[..w].iter_mut().zip(row) {
+                    *a += xi * v;
+                }
+            }
+        }
+        yb.copy_from_slice(&acc[..w]);
+    }
+}
+}
+
+/// The transpose of a row-major `rows × cols` matrix.
+pub(crate) fn transpose(w: &[f32], rows: usize, cols: usize) -> Vec<f32> {
+    let mut t = vec![0.0f32; rows * cols];
+    for (r, row) in w[..rows * cols].chunks_exact(cols).enumerate() {
+        for (c, &v) in row.iter().enumerate() {
+            t[c * rows + r] = v;
+        }
+    }
+    t
+}
+
 /// Up to this many input rows, [`forward`] uses dot products instead of a GEMM.
 const DOT_ROWS: usize = 2;
 

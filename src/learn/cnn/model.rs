@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::CnnError;
-use super::forward::{self, ConvCache, ConvWeights};
+use super::forward::{self, Prepared, PreparedCache};
 use super::workspace::Workspace;
 use super::{CHANNELS, HIDDEN, INPUT_LEN};
 
@@ -168,8 +168,8 @@ pub struct Cnn {
     pub(crate) params: Params,
     pub(crate) bn1: RunningStats,
     pub(crate) bn2: RunningStats,
-    /// The convolution weights prepared for prediction; cleared whenever `params` change.
-    pub(crate) conv_cache: ConvCache,
+    /// The weights prepared for prediction; cleared whenever `params` change.
+    pub(crate) prepared: PreparedCache,
 }
 
 /// `U(-1/√fan_in, 1/√fan_in)`: PyTorch's default for Conv2d/Linear weights
@@ -214,7 +214,7 @@ impl Cnn {
             params: p,
             bn1: RunningStats::new(c),
             bn2: RunningStats::new(c),
-            conv_cache: ConvCache::default(),
+            prepared: PreparedCache::default(),
         }
     }
 
@@ -280,13 +280,13 @@ impl Cnn {
             }
         };
         dst.copy_from_slice(values);
-        self.conv_cache.clear();
+        self.prepared.clear();
         Ok(())
     }
 
-    /// The convolution weights prepared for prediction.
-    pub(crate) fn conv_weights(&self) -> &ConvWeights {
-        self.conv_cache.get(&self.params, self.dims)
+    /// The weights prepared for prediction.
+    pub(crate) fn prepared(&self) -> &Prepared {
+        self.prepared.get(&self.params, self.dims)
     }
 
     /// PyTorch's `num_batches_tracked` of (bn1, bn2).

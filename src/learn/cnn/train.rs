@@ -216,7 +216,7 @@ impl Trainer {
         let p = &model.params;
         let out = on_parts(&mut self.parts, |part| {
             let (ws, g, len) = (&mut part.ws, &mut part.grads, part.len);
-            forward::head(p, ws, len, &st2.scale, &st2.shift);
+            forward::head(p, None, ws, len, &st2.scale, &st2.shift);
             let k = d.classes;
             let lab = &labels[part.start..part.start + len];
             let loss = linear::softmax_cross_entropy(
@@ -348,6 +348,6 @@ impl Trainer {
         {
             adam::update(&cfg, step_size, bc2, p, g, m, v);
         }
-        self.model.conv_cache.clear();
+        self.model.prepared.clear();
     }
 }
