@@ -2,17 +2,18 @@
 //! channel-major input and output gradient with AVX-512, without im2col (see `conv_direct`).
 //!
 //! `dw[co, ci, dy, dx] = Σ_pixels dy[co, p] · x[ci, p shifted by (dy−1, dx−1)]`: a sum over the
-//! pixels, so the microkernel keeps 16-lane partial sums for two output channels × the nine
-//! taps of one input channel (18 accumulators, each grid row one vector) and reduces them
+//! pixels, so the microkernel keeps 16-lane partial sums for two output channels × the
+//! nine taps of one input channel (18 accumulators, each grid row one vector) and reduces them
 //! across lanes once per block of windows. Blocks of `WB` windows keep that block's input
-//! and output gradient in L2 while every channel pair walks over it.
+//! and output gradient in L2 while every block of output channels walks over it.
 
 use std::arch::x86_64::*;
 
 use super::conv_direct::available;
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
 
-/// Output channels per microkernel call.
+/// Output channels per microkernel call: 2 × 9 accumulators (3 × 9 measured 10 % slower:
+/// with the loaded rows that no longer fits the 32 vector registers).
 const MR: usize = 2;
 /// Windows per block: 8 windows of 128 channels are 512 KB of input plus as much gradient.
 const WB: usize = 8;
@@ -59,15 +60,17 @@ pub(crate) fn weight_grad(
             }
         }
         for co in (0..c_out).step_by(MR) {
-            // A lone last channel reads its own row twice and drops the copy.
-            let co1 = (co + 1).min(c_out - 1);
-            let d = [&dy[co * n..(co + 1) * n], &dy[co1 * n..(co1 + 1) * n]];
-            let d = d.map(|r| &r[w0 * INPUT_LEN..(w0 + wins) * INPUT_LEN]);
+            // A partial last block repeats its last channel and drops the copies.
+            let rows = MR.min(c_out - co);
+            let d: [&[f32]; MR] = std::array::from_fn(|r| {
+                let o = (co + r.min(rows - 1)) * n + w0 * INPUT_LEN;
+                &dy[o..o + wins * INPUT_LEN]
+            });
             for ci in 0..c_in {
                 let xp = &pad[ci * stride..GUARD + (ci + 1) * stride];
                 // SAFETY: AVX-512F is present (asserted above).
-                let sums = unsafe { pair_taps(d, xp, wins) };
-                for (r, s) in sums.iter().enumerate().take(if co1 > co { 2 } else { 1 }) {
+                let sums = unsafe { block_taps(d, xp, wins) };
+                for (r, s) in sums.iter().enumerate().take(rows) {
                     let g = &mut dw[((co + r) * c_in + ci) * 9..((co + r) * c_in + ci + 1) * 9];
                     for (g, &v) in g.iter_mut().zip(s) {
                         *g += v;
@@ -79,10 +82,10 @@ pub(crate) fn weight_grad(
 }
 
 /// The nine tap sums of one padded input channel `xp` (`GUARD` floats, then
-/// `padded_rows(wins)` rows) against two output-gradient rows `d` of `wins` windows.
+/// `padded_rows(wins)` rows) against `MR` output-gradient rows `d` of `wins` windows.
 #[target_feature(enable = "avx512f")]
-fn pair_taps(d: [&[f32]; MR], xp: &[f32], wins: usize) -> [[f32; 9]; MR] {
-    assert!(wins * INPUT_LEN <= d[0].len().min(d[1].len()));
+fn block_taps(d: [&[f32]; MR], xp: &[f32], wins: usize) -> [[f32; 9]; MR] {
+    assert!(d.iter().all(|r| r.len() >= wins * INPUT_LEN));
     assert!(GUARD + padded_rows(wins) * IN_COLS <= xp.len());
     let mut acc = [[_mm512_setzero_ps(); 9]; MR];
     for win in 0..wins {
@@ -93,10 +96,10 @@ fn pair_taps(d: [&[f32]; MR], xp: &[f32], wins: usize) -> [[f32; 9]; MR] {
             // SAFETY: `o + 16 ≤ wins·INPUT_LEN` and `top + 3·16 ≤ xp.len()` (asserted); the
             // `kx = 0` loads start one float early, inside the guard or the previous row.
             unsafe {
-                let dv = [
-                    _mm512_loadu_ps(d[0].as_ptr().add(o)),
-                    _mm512_loadu_ps(d[1].as_ptr().add(o)),
-                ];
+                let mut dv = [_mm512_setzero_ps(); MR];
+                for (v, r) in dv.iter_mut().zip(&d) {
+                    *v = _mm512_loadu_ps(r.as_ptr().add(o));
+                }
                 for ky in 0..3 {
                     for kx in 0..3 {
                         let p = xp.as_ptr().add(top + ky * IN_COLS + kx - 1);
