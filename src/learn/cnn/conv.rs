@@ -6,6 +6,7 @@
 //! the weights prepared for whichever runs here.
 
 use super::gemm_f32::{Mat, matmul};
+use super::simd;
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
 #[cfg(target_arch = "x86_64")]
 use super::{conv_direct, conv_direct::Packed, conv_wgrad};
@@ -153,9 +154,7 @@ pub(crate) fn backward_params(
             matmul(c_out, k, n, dw, k, true, dy_m, col);
         }
     }
-    for (row, g) in dy[..c_out * n].chunks_exact(n).zip(db.iter_mut()) {
-        *g += row.iter().sum::<f32>();
-    }
+    simd::add_row_sums(&dy[..c_out * n], n, &mut db[..c_out]);
 }
 
 /// `dx = conv(dy)` with input-gradient weights ([`Weights::set_input_grad`]).

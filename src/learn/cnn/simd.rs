@@ -46,3 +46,22 @@ pub(crate) fn add_into(acc: &mut [f32], x: &[f32]) {
     }
 }
 }
+
+simd_fn! {
+/// `sums[r] += Σ rows[r·n .. (r+1)·n]` for each of `sums.len()` rows, in 16 lane partial sums
+/// (a plain `sum()` adds sequentially and does not vectorise).
+pub(crate) fn add_row_sums(rows: &[f32], n: usize, sums: &mut [f32]) {
+    const L: usize = 16;
+    for (row, s) in rows.chunks_exact(n).zip(sums.iter_mut()) {
+        let mut acc = [0.0f32; L];
+        let chunks = row.chunks_exact(L);
+        let tail: f32 = chunks.remainder().iter().sum();
+        for ch in chunks {
+            for l in 0..L {
+                acc[l] += ch[l];
+            }
+        }
+        *s += acc.iter().sum::<f32>() + tail;
+    }
+}
+}
