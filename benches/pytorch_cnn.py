@@ -4,7 +4,9 @@
 Same model (tests/fixtures/make_torch_cnn_fixture.py), 2 threads, batch 64, Adam defaults,
 random data of --windows windows and 10 classes, one untimed warm-up batch; then inference of
 one window (batch 1, eval mode, no_grad) --iterations times.
-Prints JSON {"samples_per_s", "median_us", "p99_us", ...}.
+Prints JSON {"samples_per_s", "median_us", "p99_us", ...}; "samples_per_cpu_s" divides by the
+process CPU time of the training loop (all threads), which other jobs on the machine barely
+change (OpenMP's spin-waiting threads count, as they do in `myoteleop bench train`'s figure).
 """
 import argparse
 import json
@@ -57,10 +59,11 @@ def main():
         return loss.item()
 
     step(0)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for i in range(1, batches + 1):
         step(i)
     train_s = time.perf_counter() - t0
+    train_cpu_s = time.process_time() - c0
 
     net.eval()
     one = torch.randn(16, 1, 1, 8, 16)
@@ -76,6 +79,8 @@ def main():
     p99 = times[min(len(times) - 1, int(np.ceil(0.99 * len(times))) - 1)]
     print(json.dumps({
         "samples_per_s": batches * batch / train_s,
+        "cpu_seconds": train_cpu_s,
+        "samples_per_cpu_s": batches * batch / train_cpu_s,
         "median_us": times[len(times) // 2],
         "p99_us": p99,
         "windows": batches * batch,

@@ -54,6 +54,9 @@ pub fn run(c: &BenchCommand) -> anyhow::Result<()> {
                     println!("  windows        {}", r.windows);
                     println!("  samples/s      {:.0}", r.samples_per_s);
                     println!("  median batch   {:.1} ms", r.median_batch_ms);
+                    if let Some(c) = r.samples_per_cpu_s {
+                        println!("  samples/CPU-s  {c:.0}");
+                    }
                 }
             }
         }

@@ -24,6 +24,23 @@ pub struct TrainBench {
     pub seconds: f64,
     /// Median wall time of one batch, ms.
     pub median_batch_ms: f64,
+    /// CPU time of the whole process (all threads) during the timed batches, where the OS
+    /// reports it (Linux): unlike wall time, barely affected by other jobs on the machine.
+    pub cpu_seconds: Option<f64>,
+    /// `windows / cpu_seconds`: throughput per busy core-second.
+    pub samples_per_cpu_s: Option<f64>,
+}
+
+/// User + system CPU time of this process so far (Linux `/proc/self/stat`, in the kernel's
+/// fixed USER_HZ of 100 ticks per second).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let mut f = rest.split_whitespace().skip(11);
+    let utime: f64 = f.next()?.parse().ok()?;
+    let stime: f64 = f.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
 }
 
 /// Inference latency of one window (eval mode, batch 1).
@@ -74,6 +91,7 @@ pub fn train_throughput(windows: usize, threads: usize, seed: u64) -> TrainBench
     let (x0, y0) = batch(0);
     trainer.train_batch(x0, y0);
     let mut times = Vec::with_capacity(batches);
+    let cpu0 = process_cpu_seconds();
     let t0 = Instant::now();
     for i in 1..=batches {
         let (x, y) = batch(i);
@@ -82,6 +100,7 @@ pub fn train_throughput(windows: usize, threads: usize, seed: u64) -> TrainBench
         times.push(t.elapsed().as_secs_f64());
     }
     let seconds = t0.elapsed().as_secs_f64();
+    let cpu_seconds = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
     times.sort_by(f64::total_cmp);
     TrainBench {
         samples_per_s: (batches * BATCH) as f64 / seconds,
@@ -90,6 +109,8 @@ pub fn train_throughput(windows: usize, threads: usize, seed: u64) -> TrainBench
         threads: threads.clamp(1, 2),
         seconds,
         median_batch_ms: percentile(&times, 0.5) * 1e3,
+        cpu_seconds,
+        samples_per_cpu_s: cpu_seconds.map(|c| (batches * BATCH) as f64 / c),
     }
 }
 
