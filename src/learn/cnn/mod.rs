@@ -15,21 +15,21 @@
 //! # Why hand-written
 //! The general frameworks are far too slow for this small model on a 2-core CPU: measured here,
 //! candle 0.11 trains at 131 samples/s and burn 0.22 at 318 samples/s, against ≈1,100 for
-//! PyTorch. This module does only what the model needs: every convolution is an im2col GEMM
-//! (conv2 dominates: ≈90 % of the ≈126 MFLOP of a training sample), BatchNorm and ReLU are
-//! fused into per-channel passes, all buffers live in preallocated per-thread workspaces, and
-//! the batch is split across two cores (each running single-threaded GEMMs, which beat one
-//! two-threaded GEMM on the backward shapes), with the BatchNorm statistics and the gradients
-//! summed between phases.
-//!
-//! The GEMMs are done by the `gemm` crate 0.18 (f32, any strides, packing and cache blocking),
-//! through one safe wrapper (`gemm_f32.rs`) that checks the operands' extents. On stable Rust it
-//! runs its AVX2/FMA microkernel (`x2x6`); its AVX-512 kernels need its `nightly` feature. A
-//! profile of a training step (`perf record -e cpu-clock`, one core) shows ≈58 % in the GEMM
-//! microkernels, ≈15 % in their packing, ≈7 % im2col and ≈10 % the BatchNorm passes.
+//! PyTorch. This module does only what the model needs. conv2 is ≈90 % of the ≈126 MFLOP of a
+//! training sample; its forward pass, input gradient and weight gradient (and conv1's) are
+//! direct AVX-512 kernels on the channel-major activations (`conv_direct`, `conv_wgrad`: a
+//! grid row is one 16-lane vector, a 3×3 tap a masked load), with no im2col matrix: in the
+//! earlier im2col + GEMM version, writing that 19 MB matrix (per core, per layer pass) and
+//! the GEMM's packing of it took ≈28 % of a step. On CPUs without
+//! AVX-512F the same interface runs im2col + the `gemm` crate (`conv.rs`). fc1 and fc2 of a
+//! batch are GEMMs (`gemm_f32.rs`, the one safe wrapper of the `gemm` crate); fc1 of a single
+//! window skips its zero inputs using cached transposed weights. BatchNorm and ReLU are fused
+//! into per-channel passes compiled for AVX-512 where present (`simd_fn!`), all buffers live
+//! in preallocated per-thread workspaces, and the batch is split across two cores, with the
+//! BatchNorm statistics and the gradients summed between phases.
 //!
 //! Activations of the convolution stack are stored channel-major, `[C, B·H·W]`, so a
-//! convolution is one GEMM with contiguous operands and BatchNorm statistics are contiguous
+//! convolution tile reads contiguous grid rows and BatchNorm statistics are contiguous
 //! rows; the flattened input of fc1 is written in PyTorch's `[B, C·H·W]` order by the fused
 //! BatchNorm+ReLU of the second block.
 
