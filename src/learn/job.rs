@@ -13,10 +13,11 @@ use std::thread::JoinHandle;
 use chrono::{NaiveDate, SecondsFormat, Utc};
 
 use super::cnn::CnnError;
+use super::dataset::ArmDataset;
 use super::dataset::{
     DatasetError, arm_dataset, data_normalisation, mvc_normalisation, training_trials,
 };
-use super::training::{TrainConfig, TrainError, TrainEvent, train_arm};
+use super::training::{TrainConfig, TrainError, TrainEvent, TrainedArm, train_arm};
 use crate::gesture::Gesture;
 use crate::signal::Arm;
 use crate::store::{
@@ -120,68 +121,130 @@ pub fn run_training(
         }
     }
     drop(stored);
+    let norms: Vec<Normalisation> = datasets
+        .iter()
+        .map(|(_, ds)| {
+            mvc_normalisation(user.mvc_reference_uv.get(&ds.arm), &ds.classes).unwrap_or_else(
+                || {
+                    let all: Vec<f32> = ds
+                        .trials
+                        .iter()
+                        .flat_map(|t| t.windows_uv.iter().copied())
+                        .collect();
+                    data_normalisation(&all)
+                },
+            )
+        })
+        .collect();
     let mut reports = Vec::new();
-    for (scope, ds) in &datasets {
-        let norm = mvc_normalisation(user.mvc_reference_uv.get(&ds.arm), &ds.classes)
-            .unwrap_or_else(|| {
-                let all: Vec<f32> = ds
-                    .trials
-                    .iter()
-                    .flat_map(|t| t.windows_uv.iter().copied())
-                    .collect();
-                data_normalisation(&all)
-            });
-        let trained = train_arm(ds, &norm, &req.config, cancel, on_event)?;
-        let weights = trained
-            .model
-            .to_safetensors()
-            .map_err(|source| JobError::Encode {
+    // Two models at once, one core each, when there are two cores and two models to train: two
+    // independent one-core trainings scale perfectly, a batch split across both cores does not.
+    let parallel = req.config.threads >= 2 && datasets.len() >= 2;
+    let group = if parallel { 2 } else { 1 };
+    let jobs: Vec<usize> = (0..datasets.len()).collect();
+    for chunk in jobs.chunks(group) {
+        let trained = train_group(
+            chunk.iter().map(|&i| (&datasets[i].1, &norms[i])).collect(),
+            &req.config,
+            cancel,
+            on_event,
+        );
+        for (&i, trained) in chunk.iter().zip(trained) {
+            let (scope, ds) = (&datasets[i].0, &datasets[i].1);
+            let norm = norms[i];
+            let trained = trained?;
+            let weights = trained
+                .model
+                .to_safetensors()
+                .map_err(|source| JobError::Encode {
+                    arm: ds.arm,
+                    source,
+                })?;
+            let record = ModelRecord {
+                id: 0,
+                user: req.user.clone(),
                 arm: ds.arm,
-                source,
-            })?;
-        let record = ModelRecord {
-            id: 0,
-            user: req.user.clone(),
-            arm: ds.arm,
-            date: req.date,
-            created_utc: Utc::now().to_rfc3339_opts(SecondsFormat::Secs, true),
-            classes: ds.classes.clone(),
-            normalisation: norm,
-            scope: *scope,
-            sessions: ds.sessions.clone(),
-            seed: req.config.seed,
-            architecture: ARCHITECTURE.into(),
-            metrics: trained.metrics.clone(),
-        };
-        let model_id = store.add_model(record, &weights)?;
-        let activate = req.activate && *scope == scopes[0];
-        let previous_active = if activate {
-            store.set_active_model(&req.user, ds.arm, model_id)?
-        } else {
-            user.active_model.get(&ds.arm).copied()
-        };
-        let report = ArmReport {
-            arm: ds.arm,
-            scope: *scope,
-            model_id,
-            classes: ds.classes.clone(),
-            normalisation: norm,
-            sessions: ds.sessions.clone(),
-            windows_per_class: ds.windows_per_class(),
-            metrics: trained.metrics,
-            activated: activate,
-            previous_active,
-        };
-        on_stored(&report);
-        reports.push(report);
-        if cancel.load(Ordering::Relaxed) {
-            return Err(TrainError::Cancelled.into());
+                date: req.date,
+                created_utc: Utc::now().to_rfc3339_opts(SecondsFormat::Secs, true),
+                classes: ds.classes.clone(),
+                normalisation: norm,
+                scope: *scope,
+                sessions: ds.sessions.clone(),
+                seed: req.config.seed,
+                architecture: ARCHITECTURE.into(),
+                metrics: trained.metrics.clone(),
+            };
+            let model_id = store.add_model(record, &weights)?;
+            let activate = req.activate && *scope == scopes[0];
+            let previous_active = if activate {
+                store.set_active_model(&req.user, ds.arm, model_id)?
+            } else {
+                user.active_model.get(&ds.arm).copied()
+            };
+            let report = ArmReport {
+                arm: ds.arm,
+                scope: *scope,
+                model_id,
+                classes: ds.classes.clone(),
+                normalisation: norm,
+                sessions: ds.sessions.clone(),
+                windows_per_class: ds.windows_per_class(),
+                metrics: trained.metrics,
+                activated: activate,
+                previous_active,
+            };
+            on_stored(&report);
+            reports.push(report);
+            if cancel.load(Ordering::Relaxed) {
+                return Err(TrainError::Cancelled.into());
+            }
         }
     }
     Ok(DayReport {
         user: req.user.clone(),
         date: req.date,
         arms: reports,
+    })
+}
+
+/// Trains each dataset of `group` (one, or two at once on one core each), forwarding every
+/// progress event to `on_event` on the calling thread.
+fn train_group(
+    group: Vec<(&ArmDataset, &Normalisation)>,
+    cfg: &TrainConfig,
+    cancel: &AtomicBool,
+    on_event: &mut dyn FnMut(TrainEvent),
+) -> Vec<Result<TrainedArm, TrainError>> {
+    if let [(ds, norm)] = group[..] {
+        return vec![train_arm(ds, norm, cfg, cancel, on_event)];
+    }
+    let one_core = TrainConfig {
+        threads: 1,
+        ..cfg.clone()
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = group
+            .iter()
+            .map(|&(ds, norm)| {
+                let tx = tx.clone();
+                let cfg = &one_core;
+                s.spawn(move || {
+                    train_arm(ds, norm, cfg, cancel, &mut |e| {
+                        let _ = tx.send(e);
+                    })
+                })
+            })
+            .collect();
+        drop(tx);
+        for e in rx.iter() {
+            on_event(e);
+        }
+        handles
+            .into_iter()
+            .zip(&group)
+            .map(|(h, (ds, _))| h.join().unwrap_or(Err(TrainError::Crashed { arm: ds.arm })))
+            .collect()
     })
 }
 

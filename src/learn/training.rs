@@ -122,6 +122,8 @@ pub enum TrainError {
         arm.name()
     )]
     TooLittleData { arm: Arm, train: usize, val: usize },
+    #[error("training the {} arm stopped unexpectedly (its thread panicked; see the log)", arm.name())]
+    Crashed { arm: Arm },
 }
 
 /// The dataset's windows, normalised once, addressable by [`WindowRef`].
