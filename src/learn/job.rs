@@ -220,7 +220,7 @@ fn train_group(
     }
     let one_core = TrainConfig {
         threads: 1,
-        ..cfg.clone()
+        ..*cfg
     };
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
