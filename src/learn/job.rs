@@ -218,10 +218,7 @@ fn train_group(
     if let [(ds, norm)] = group[..] {
         return vec![train_arm(ds, norm, cfg, cancel, on_event)];
     }
-    let one_core = TrainConfig {
-        threads: 1,
-        ..*cfg
-    };
+    let one_core = TrainConfig { threads: 1, ..*cfg };
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
         let handles: Vec<_> = group
