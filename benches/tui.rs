@@ -120,6 +120,7 @@ fn live_snapshot() -> LiveSnapshot {
             sim.render_depth(CameraId::Wrist, 80, 40).unwrap(),
         ]),
         decode_us: 900.0,
+        contact_new_bad: [0, 0],
     }
 }
 

@@ -147,6 +147,7 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
             sim.render_depth(CameraId::Wrist, 80, 40).unwrap(),
         ]),
         decode_us: 850.0,
+        contact_new_bad: [0, 0],
     }
 }
 

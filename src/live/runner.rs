@@ -10,7 +10,10 @@ use std::time::{Duration, Instant};
 use chrono::NaiveDate;
 
 use crate::clock::Clock;
-use crate::control::{ArmDecision, ControlOutput, Controller, Decoder, MotionSpeeds, Operator};
+use crate::control::{
+    ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
+};
+use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
 use crate::robot::{CameraId, Robot, SimRobot, drawing};
@@ -180,6 +183,8 @@ struct Stride {
     t_ms: f64,
     decisions: Vec<ArmDecision>,
     decode_us: f64,
+    /// Per arm, electrodes bad since the donning check (arms over the limit are forced to Rest).
+    new_bad: [usize; 2],
 }
 
 enum DecoderMsg {
@@ -190,6 +195,7 @@ enum DecoderMsg {
 /// The decoder thread: windows in, one decision per arm per stride out.
 fn spawn_decoder(
     mut decoder: Decoder,
+    mut contacts: ContactGate,
     windows: Receiver<AcquisitionEvent>,
     out: SyncSender<DecoderMsg>,
     fs: f64,
@@ -202,12 +208,25 @@ fn spawn_decoder(
                 let msg = match ev {
                     AcquisitionEvent::Window(f) => {
                         let t0 = Instant::now();
-                        let decisions = decoder.decide(&f.window.rms_uv);
+                        let mut decisions = decoder.decide(&f.window.rms_uv);
+                        for d in &mut decisions {
+                            if contacts.doubtful(d.arm) {
+                                // on doubt, rest: the filters keep running underneath
+                                d.gesture = Gesture::Rest;
+                                d.confidence = 0.0;
+                                d.votes = 0;
+                            }
+                        }
                         DecoderMsg::Stride(Stride {
                             t_ms: f.window.start_sample as f64 * 1000.0 / fs + window_ms,
                             decisions,
                             decode_us: t0.elapsed().as_secs_f64() * 1e6,
+                            new_bad: [contacts.new_bad(Arm::Left), contacts.new_bad(Arm::Right)],
                         })
+                    }
+                    AcquisitionEvent::Quality(v) => {
+                        contacts.update(&v);
+                        continue;
                     }
                     AcquisitionEvent::Ended(_) => DecoderMsg::Ended("the stream ended".into()),
                     AcquisitionEvent::Failed(r) => {
@@ -290,8 +309,15 @@ fn run_inner(
     )
     .map_err(|e| e.to_string())?;
     let decoder = p.decoder.take().ok_or("the decoder was already started")?;
-    let decoder_thread =
-        spawn_decoder(decoder, acq_rx, dec_tx, fs, window_ms).map_err(|e| e.to_string())?;
+    // the day's donning check is the contacts' baseline (none: every electrode must be ok)
+    let check = p
+        .setup
+        .store
+        .donnings(&p.user.id, Some(p.setup.date))
+        .map_err(|e| e.to_string())?;
+    let contacts = ContactGate::new(check.last().map(|d| d.verdicts.as_slice()));
+    let decoder_thread = spawn_decoder(decoder, contacts, acq_rx, dec_tx, fs, window_ms)
+        .map_err(|e| e.to_string())?;
 
     let speeds = p.setup.speeds;
     let mut pilot = p.setup.pilot.take().map(|(control, cfg)| {
@@ -517,5 +543,6 @@ fn snapshot(
         }),
         cameras,
         decode_us: last.as_ref().map_or(0.0, |s| s.decode_us),
+        contact_new_bad: last.as_ref().map_or([0; 2], |s| s.new_bad),
     }
 }

@@ -43,6 +43,9 @@ pub struct LiveSnapshot {
     pub cameras: Option<[DepthImage; 2]>,
     /// Decoder time per stride (both arms), µs.
     pub decode_us: f64,
+    /// Per arm (left, right), electrodes bad since the day's donning check; above
+    /// `control::contact::MAX_NEW_BAD_PER_ARM` the arm's decisions are forced to Rest.
+    pub contact_new_bad: [usize; 2],
 }
 
 /// The task being done.

@@ -109,6 +109,13 @@ pub fn hand_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
             Span::styled(empty, theme::bar_empty()),
             Span::raw(format!(" {:.2}  votes {}", a.confidence, a.votes)),
         ]));
+        let new_bad = snap.contact_new_bad[a.arm.index()];
+        if new_bad > crate::control::contact::MAX_NEW_BAD_PER_ARM {
+            lines.push(Line::styled(
+                format!("      {new_bad} electrodes bad since the donning check: rest enforced"),
+                theme::bad(),
+            ));
+        }
     }
     lines
 }
