@@ -153,3 +153,98 @@ fn a_stalled_stream_trips_the_watchdog_and_the_trial_is_stored_with_its_stops() 
     assert!(r.stops.iter().any(|s| s.reason == StopReason::Watchdog));
     assert!(r.commands.is_empty(), "rest moves nothing");
 }
+
+/// Wrist flexion, always and confidently: in Arm+Drive the left arm drives forward.
+struct AlwaysFlexion(Vec<Gesture>);
+impl GestureClassifier for AlwaysFlexion {
+    fn classes(&self) -> &[Gesture] {
+        &self.0
+    }
+    fn probabilities(&self, _: &[f32], out: &mut [f32]) {
+        for (o, g) in out.iter_mut().zip(&self.0) {
+            *o = if *g == Gesture::WristFlexion {
+                1.0
+            } else {
+                0.0
+            };
+        }
+    }
+}
+
+/// Commands a 3 s lockstep trial issues with a decoder that always says wrist flexion, on the
+/// simulated sleeves with or without faulty contacts (no donning check that day).
+fn commands_with_contacts(faults: bool) -> usize {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("db")).unwrap();
+    let template = ProfileTemplate::builtin("demo").unwrap();
+    let user = User::from_template("P01", "P01", &template, "2026-12-16T00:00:00Z".into()).unwrap();
+    store.create_user(&user).unwrap();
+    let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
+    for (arm, classes) in &template.vocabulary {
+        per_arm.insert(*arm, Box::new(AlwaysFlexion(classes.clone())));
+    }
+    let date: chrono::NaiveDate = "2026-12-16".parse().unwrap();
+    let mut cfg = myoteleop::signal::sim::day_config(7, date, 60.0);
+    if faults {
+        cfg.donning = cfg.donning.clone().with_demo_faults(7);
+    }
+    let sleeves = myoteleop::signal::sim::SimulatedSleeves::new(cfg).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let runner = LiveRunner::start(
+        LiveSetup {
+            store,
+            user: "P01".into(),
+            date,
+            source: Box::new(sleeves),
+            pilot: None,
+            clock: Arc::new(myoteleop::clock::ManualClock::new()),
+            time: TimeBase::Lockstep,
+            acquisition: AcquisitionConfig {
+                drop_backlog: false,
+                ..AcquisitionConfig::default()
+            },
+            classifiers: BuiltClassifiers {
+                per_arm,
+                description: BTreeMap::new(),
+            },
+            task: Task::new(TaskId::TurnOffLight, 1),
+            time_limit_s: 3.0,
+            speeds: MotionSpeeds::default(),
+            snapshot_hz: 0.0,
+            cameras: None,
+        },
+        move |u| match u {
+            LiveUpdate::Ended(_) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+            _ => true,
+        },
+    )
+    .expect("live session starts");
+    let trial = match rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the trial ends")
+    {
+        LiveUpdate::Ended(r) => r,
+        other => panic!("{other:?}"),
+    };
+    runner.join();
+    // nothing moves before the contacts have been judged once (the first half second)
+    assert!(
+        trial.commands.iter().all(|c| c.at_ms >= 500.0),
+        "a command before the first contact verdict: {:?}",
+        trial.commands.first()
+    );
+    trial.commands.len()
+}
+
+#[test]
+fn faulty_contacts_force_rest_whatever_the_decoder_says() {
+    assert!(
+        commands_with_contacts(false) > 0,
+        "good contacts: the gesture drives"
+    );
+    assert_eq!(
+        commands_with_contacts(true),
+        0,
+        "electrodes bad (no donning check): the arm rests"
+    );
+}
