@@ -121,6 +121,8 @@ fn live_snapshot() -> LiveSnapshot {
         ]),
         decode_us: 900.0,
         contact_new_bad: [0, 0],
+        lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
+        vote_window: 11,
     }
 }
 

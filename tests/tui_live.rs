@@ -148,6 +148,8 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
         ]),
         decode_us: 850.0,
         contact_new_bad: [0, 0],
+        lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
+        vote_window: 11,
     }
 }
 
@@ -206,7 +208,7 @@ fn the_screen_draws_map_side_view_cameras_mapping_hands_commands_and_task() {
         "mapping: arm-drive",
         "▶ wrist-flexion   → base-forward",
         "base-forward",
-        "votes 9",
+        "votes 9/11",
         "0.91",
         "12.30 s  left base-forward",
         "open-door  12.3 / 300 s",

@@ -544,5 +544,7 @@ fn snapshot(
         cameras,
         decode_us: last.as_ref().map_or(0.0, |s| s.decode_us),
         contact_new_bad: last.as_ref().map_or([0; 2], |s| s.new_bad),
+        lidar_points: p.robot.lidar().points_world(),
+        vote_window: p.user.stability.vote_window,
     }
 }

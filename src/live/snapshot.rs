@@ -43,6 +43,10 @@ pub struct LiveSnapshot {
     pub cameras: Option<[DepthImage; 2]>,
     /// Decoder time per stride (both arms), µs.
     pub decode_us: f64,
+    /// The base laser's hits, world (x, y) metres, for the map.
+    pub lidar_points: Vec<(f64, f64)>,
+    /// Predictions in the majority vote (the votes' denominator).
+    pub vote_window: usize,
     /// Per arm (left, right), electrodes bad since the day's donning check; above
     /// `control::contact::MAX_NEW_BAD_PER_ARM` the arm's decisions are forced to Rest.
     pub contact_new_bad: [usize; 2],

@@ -330,6 +330,7 @@ impl LiveScreen {
             FloorMap {
                 footprints: &s.footprints,
                 base: b,
+                lidar: &s.lidar_points,
             },
             block.inner(map),
         );

@@ -22,6 +22,8 @@ const ARROW_M: f64 = 0.45;
 pub struct FloorMap<'a> {
     pub footprints: &'a [Footprint],
     pub base: BasePose,
+    /// Lidar hits, world (x, y) metres.
+    pub lidar: &'a [(f64, f64)],
 }
 
 /// Outline colour of a kind of thing.
@@ -90,6 +92,10 @@ impl Widget for FloorMap<'_> {
                 for f in self.footprints.iter().filter(|f| f.kind != Kind::Robot) {
                     outline(ctx, f);
                 }
+                ctx.draw(&ratatui::widgets::canvas::Points {
+                    coords: self.lidar,
+                    color: Color::Red,
+                });
                 ctx.layer();
                 for f in self.footprints.iter().filter(|f| f.kind == Kind::Robot) {
                     outline(ctx, f);

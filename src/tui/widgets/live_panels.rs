@@ -107,7 +107,10 @@ pub fn hand_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
             Span::raw("      "),
             Span::styled(fill, theme::bar_fill()),
             Span::styled(empty, theme::bar_empty()),
-            Span::raw(format!(" {:.2}  votes {}", a.confidence, a.votes)),
+            Span::raw(format!(
+                " {:.2}  votes {}/{}",
+                a.confidence, a.votes, snap.vote_window
+            )),
         ]));
         let new_bad = snap.contact_new_bad[a.arm.index()];
         if new_bad > crate::control::contact::MAX_NEW_BAD_PER_ARM {
