@@ -252,24 +252,30 @@ fn a_headless_live_trial_is_printed_and_stored() {
     assert_eq!(list.lines().count(), 11, "{list}");
 
     calibrate(d);
-    let json = ok(bin(d).args([
-        "live",
-        "--user",
-        "P01",
-        "--task",
-        "open-door",
-        "--headless",
-        "--pilot",
-        "scripted",
-        "--day",
-        DAY,
-        "--classifier",
-        "centroid",
-        "--time-limit-s",
-        "30",
-        "--format",
-        "json",
-    ]));
+    let live = || {
+        ok(bin(d).args([
+            "live",
+            "--user",
+            "P01",
+            "--task",
+            "open-door",
+            "--headless",
+            "--pilot",
+            "scripted",
+            "--day",
+            DAY,
+            "--classifier",
+            "centroid",
+            "--time-limit-s",
+            "30",
+            "--format",
+            "json",
+        ]))
+    };
+    let json = live();
+    // headless trials are deterministic from the seed: the same trial again
+    assert_eq!(live(), json, "a second run of the same trial differs");
+
     let v: serde_json::Value = serde_json::from_str(&json).expect(&json);
     for key in [
         "task",
@@ -296,7 +302,8 @@ fn a_headless_live_trial_is_printed_and_stored() {
     // stored with every command
     let store = myoteleop::store::Store::open(&d.join("data").join("myoteleop.db")).unwrap();
     let trials = store.task_trials("P01", None).unwrap();
-    assert_eq!(trials.len(), 1);
+    assert_eq!(trials.len(), 2);
+    assert_eq!(trials[0].commands, trials[1].commands);
     let r = &trials[0];
     assert_eq!(r.commands.len() as u64, v["commands"].as_u64().unwrap());
     assert_eq!(r.mode_changes.len() as u32, r.mode_switches);

@@ -177,6 +177,14 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
     })
 }
 
+/// In a lockstep run, how long after the pilot decides an attempt it reaches the simulated
+/// sleeves, at an exact stream sample. The simulator runs at most 8 strides (320 ms) ahead of the
+/// stride the pilot sees — the prefetched and the generated chunk, the acquisition's event in
+/// hand and its queue of 2, the decoder's stride in hand and its queue of 2 — so an attempt
+/// scheduled 400 ms ahead always lands on the same sample: the run is deterministic. It adds
+/// 0.4 s of motor delay to the pilot's reaction time in headless runs.
+pub const LOCKSTEP_MOTOR_LEAD_S: f64 = 0.4;
+
 /// One stride from the decoder thread.
 struct Stride {
     /// Stream time at the window's end, ms.
@@ -320,10 +328,15 @@ fn run_inner(
         .map_err(|e| e.to_string())?;
 
     let speeds = p.setup.speeds;
+    let lockstep = p.setup.time == TimeBase::Lockstep;
     let mut pilot = p.setup.pilot.take().map(|(control, cfg)| {
         // the user has learned how fast each motion moves this robot
         let cfg = PilotConfig { speeds, ..cfg };
-        TaskPilot::new(ScriptedPilot::new(control, cfg), &p.setup.task, &p.robot)
+        let mut pilot = ScriptedPilot::new(control, cfg);
+        if lockstep {
+            pilot = pilot.with_motor_lead(fs, LOCKSTEP_MOTOR_LEAD_S);
+        }
+        TaskPilot::new(pilot, &p.setup.task, &p.robot)
     });
     let mut trial = Trial {
         record: TaskTrialRecord {

@@ -104,6 +104,9 @@ pub struct ScriptedPilot {
     now_s: f64,
     /// The planned end of the current pulse.
     release_at_s: Option<f64>,
+    /// With a stream sample rate: attempts take effect this long after they are decided, at an
+    /// exact stream sample (`SimControl::set_at`), so a lockstep run is deterministic.
+    motor_lead: Option<(f64, f64)>,
 }
 
 /// Shortest and longest planned hold of one attempt, s: shorter holds do not pass the vote;
@@ -132,6 +135,25 @@ impl ScriptedPilot {
             rest_since_s: 0.0,
             now_s: 0.0,
             release_at_s: None,
+            motor_lead: None,
+        }
+    }
+
+    /// Attempts take effect `lead_s` after they are decided, at an exact sample of a stream at
+    /// `sample_rate_hz` — deterministic however far the simulator runs ahead, as long as it runs
+    /// less than `lead_s` ahead of what the pilot sees.
+    pub fn with_motor_lead(mut self, sample_rate_hz: f64, lead_s: f64) -> ScriptedPilot {
+        self.motor_lead = Some((sample_rate_hz, lead_s));
+        self
+    }
+
+    fn steer(&self, arm: Arm, cmd: ArmCommand) {
+        match self.motor_lead {
+            Some((fs, lead_s)) => {
+                let at = ((self.now_s + lead_s) * fs).round().max(0.0) as u64;
+                self.control.set_at(arm, cmd, at);
+            }
+            None => self.control.set(arm, cmd),
         }
     }
 
@@ -140,13 +162,19 @@ impl ScriptedPilot {
         self.attempting
     }
 
+    /// A reaction time; with a motor lead, the part of it the lead does not already take (the
+    /// attempt then lands at the reaction time, or at the lead if that is longer).
     fn reaction_s(&mut self) -> f64 {
-        LogNormal::new(
+        let r = LogNormal::new(
             self.config.reaction_median_s.ln(),
             self.config.reaction_sigma_ln,
         )
         .map(|d| d.sample(&mut self.rng))
-        .unwrap_or(self.config.reaction_median_s)
+        .unwrap_or(self.config.reaction_median_s);
+        match self.motor_lead {
+            Some((_, lead_s)) => (r - lead_s).max(0.0),
+            None => r,
+        }
     }
 
     fn effort(&mut self) -> f64 {
@@ -330,22 +358,26 @@ impl ScriptedPilot {
             self.rest_since_s = self.now_s;
         }
         match intent {
-            Intent::Rest => self.control.set_both(ArmCommand::REST),
+            Intent::Rest => {
+                for arm in Arm::BOTH {
+                    self.steer(arm, ArmCommand::REST);
+                }
+            }
             Intent::Gesture { arm, gesture } => {
                 let effort_pct = self.effort();
-                self.control.set(
+                self.steer(
                     arm,
                     ArmCommand {
                         gesture,
                         effort_pct,
                     },
                 );
-                self.control.set(arm.other(), ArmCommand::REST);
+                self.steer(arm.other(), ArmCommand::REST);
             }
             Intent::ModeChord => {
                 for arm in Arm::BOTH {
                     let effort_pct = self.effort();
-                    self.control.set(
+                    self.steer(
                         arm,
                         ArmCommand {
                             gesture: Gesture::WristExtension,

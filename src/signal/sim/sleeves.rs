@@ -98,6 +98,9 @@ impl ArmCommand {
 struct ControlState {
     commands: [ArmCommand; 2],
     redon: Option<Donning>,
+    /// Commands that take effect at the first block starting at or after their sample
+    /// (`SimControl::set_at`), in the order given.
+    scheduled: Vec<(u64, Arm, ArmCommand)>,
 }
 
 /// A handle that steers the simulated participant while the source runs on another thread
@@ -111,6 +114,7 @@ impl SimControl {
         SimControl(Arc::new(Mutex::new(ControlState {
             commands: [ArmCommand::REST; 2],
             redon: None,
+            scheduled: Vec::new(),
         })))
     }
 
@@ -121,6 +125,12 @@ impl SimControl {
     /// Sets what `arm` attempts from the next block on.
     pub fn set(&self, arm: Arm, cmd: ArmCommand) {
         self.lock().commands[arm.index()] = cmd;
+    }
+    /// Sets what `arm` attempts from the first block that starts at or after stream sample
+    /// `at_sample`: the same stream gives the same samples however far the generator runs ahead
+    /// (deterministic closed-loop runs). A sample already passed applies at the next block.
+    pub fn set_at(&self, arm: Arm, cmd: ArmCommand, at_sample: u64) {
+        self.lock().scheduled.push((at_sample, arm, cmd));
     }
     /// Sets both arms.
     pub fn set_both(&self, cmd: ArmCommand) {
@@ -668,6 +678,7 @@ impl SimulatedSleeves {
             control: SimControl(Arc::new(Mutex::new(ControlState {
                 commands: [ArmCommand::REST; 2],
                 redon: None,
+                scheduled: Vec::new(),
             }))),
             cfg,
             t: 0,
@@ -687,6 +698,15 @@ impl SimulatedSleeves {
     fn block(&mut self, n: usize, out: &mut Vec<f32>) {
         let (commands, redon) = {
             let mut st = self.control.lock();
+            let t = self.t;
+            let due: Vec<(u64, Arm, ArmCommand)> = {
+                let (due, later) = st.scheduled.drain(..).partition(|(at, _, _)| *at <= t);
+                st.scheduled = later;
+                due
+            };
+            for (_, arm, cmd) in due {
+                st.commands[arm.index()] = cmd;
+            }
             (st.commands, st.redon.take())
         };
         if let Some(d) = redon {
