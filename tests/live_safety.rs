@@ -58,13 +58,19 @@ impl GestureClassifier for AlwaysRest {
     }
 }
 
-#[test]
-fn a_stalled_stream_trips_the_watchdog_and_the_trial_is_stored_with_its_stops() {
-    let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("db")).unwrap();
+/// A database with user P01 from the demo template.
+fn demo_user(dir: &std::path::Path) -> (Store, ProfileTemplate) {
+    let store = Store::open(&dir.join("db")).unwrap();
     let template = ProfileTemplate::builtin("demo").unwrap();
     let user = User::from_template("P01", "P01", &template, "2026-12-16T00:00:00Z".into()).unwrap();
     store.create_user(&user).unwrap();
+    (store, template)
+}
+
+#[test]
+fn a_stalled_stream_trips_the_watchdog_and_the_trial_is_stored_with_its_stops() {
+    let dir = tempfile::tempdir().unwrap();
+    let (store, template) = demo_user(dir.path());
     let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
     for (arm, classes) in &template.vocabulary {
         per_arm.insert(*arm, Box::new(AlwaysRest(classes.clone())));
@@ -175,10 +181,7 @@ impl GestureClassifier for AlwaysFlexion {
 /// simulated sleeves with or without faulty contacts (no donning check that day).
 fn commands_with_contacts(faults: bool) -> usize {
     let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("db")).unwrap();
-    let template = ProfileTemplate::builtin("demo").unwrap();
-    let user = User::from_template("P01", "P01", &template, "2026-12-16T00:00:00Z".into()).unwrap();
-    store.create_user(&user).unwrap();
+    let (store, template) = demo_user(dir.path());
     let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
     for (arm, classes) in &template.vocabulary {
         per_arm.insert(*arm, Box::new(AlwaysFlexion(classes.clone())));

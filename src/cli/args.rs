@@ -27,3 +27,8 @@ impl From<ArmArg> for Arm {
         }
     }
 }
+
+/// `--classifier`: `cnn` or `centroid` (the error lists the names).
+pub fn parse_classifier(s: &str) -> Result<crate::learn::ClassifierChoice, String> {
+    s.parse()
+}

@@ -14,7 +14,6 @@ use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::protocol::{CueEvent, Protocol};
 use crate::signal::acquisition::AcquisitionConfig;
 use crate::signal::open::{FileFormat, FileSpec, open_file};
-use crate::signal::sim::SimControl;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{SessionStatus, Store};
 use crate::study::FollowerConfig;
@@ -62,14 +61,6 @@ pub struct CollectArgs {
     pub format: Option<FileFormat>,
 }
 
-pub(crate) fn day_sleeves(
-    seed: u64,
-    date: chrono::NaiveDate,
-    mains_hz: f64,
-) -> anyhow::Result<(Box<dyn SignalSource>, SimControl)> {
-    Ok(crate::signal::sim::day_sleeves(seed, date, mains_hz)?)
-}
-
 pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {
     if !a.headless {
         bail!("the collection screen is not in the TUI yet; run the session with --headless");
@@ -83,7 +74,7 @@ pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.date.unwrap_or_else(|| chrono::Local::now().date_naive());
     let (source, sim): (Box<dyn SignalSource>, _) = if a.source == "sim" {
-        let (s, control) = day_sleeves(a.seed, date, a.mains)?;
+        let (s, control) = crate::signal::sim::day_sleeves(a.seed, date, a.mains)?;
         let follower = FollowerConfig {
             seed: a.seed,
             ..FollowerConfig::default()

@@ -56,7 +56,7 @@ pub struct LiveArgs {
     #[arg(long, default_value_t = 300.0)]
     pub time_limit_s: f64,
     /// Classifier per arm: `cnn` (the active models) or `centroid` (a baseline).
-    #[arg(long, default_value = "cnn", value_parser = parse_choice)]
+    #[arg(long, default_value = "cnn", value_parser = super::args::parse_classifier)]
     pub classifier: ClassifierChoice,
     /// Output: a summary for people or the trial as JSON.
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
@@ -64,10 +64,6 @@ pub struct LiveArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
-}
-
-fn parse_choice(s: &str) -> Result<ClassifierChoice, String> {
-    s.parse()
 }
 
 /// The task trial as the issue asks it printed.
@@ -111,7 +107,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
-    let (source, control) = super::collect::day_sleeves(a.seed, date, a.mains)?;
+    let (source, control) = crate::signal::sim::day_sleeves(a.seed, date, a.mains)?;
     let (tx, rx) = mpsc::channel();
     let runner = LiveRunner::start(
         LiveSetup {

@@ -42,7 +42,7 @@ pub struct MotionTestArgs {
     pub prepare_s: f64,
     /// Classifier per arm: `cnn` (the arm's active trained model) or `centroid` (a baseline
     /// fitted on the day's collection windows).
-    #[arg(long, default_value = "cnn", value_parser = parse_choice)]
+    #[arg(long, default_value = "cnn", value_parser = super::args::parse_classifier)]
     pub classifier: ClassifierChoice,
     /// Output: a table for people or the stored record as JSON.
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
@@ -50,10 +50,6 @@ pub struct MotionTestArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
-}
-
-fn parse_choice(s: &str) -> Result<ClassifierChoice, String> {
-    s.parse()
 }
 
 pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
@@ -74,7 +70,7 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
-    let (source, control) = super::collect::day_sleeves(a.seed, date, a.mains)?;
+    let (source, control) = crate::signal::sim::day_sleeves(a.seed, date, a.mains)?;
     let clock: Arc<dyn Clock> = match a.speed {
         Some(s) => Arc::new(ScaledClock::new(s)),
         None => Arc::new(SystemClock::new()),

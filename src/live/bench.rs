@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::control::{ControlOutput, Controller, Decoder, MotionSpeeds};
 use crate::learn::GestureClassifier;
 use crate::learn::cnn::Cnn;
+use crate::learn::cnn::bench::percentile;
 use crate::learn::trained::TrainedModel;
 use crate::profile::template::ProfileTemplate;
 use crate::signal::pipeline::{Pipeline, PipelineConfig};
@@ -28,14 +29,6 @@ pub struct DecoderBench {
     pub max_us: f64,
     /// Strides that issued a command (the simulated user holds wrist flexion on the left).
     pub commands: usize,
-}
-
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
 }
 
 /// Times `strides` strides after a warm-up of 50.

@@ -254,31 +254,25 @@ fn now_utc() -> String {
     chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true)
 }
 
-/// The trial being recorded.
-struct Trial {
-    record: TaskTrialRecord,
-}
-
-impl Trial {
-    fn log(&mut self, o: &ControlOutput) {
-        match o {
-            ControlOutput::Command(c) => self.record.commands.push(c.clone()),
-            ControlOutput::Stop { at_ms, reason } => self.record.stops.push(StopLog {
-                at_ms: *at_ms,
-                reason: *reason,
-            }),
-            ControlOutput::ModeChanged {
-                at_ms,
-                from,
-                to,
-                by,
-            } => self.record.mode_changes.push(ModeChangeLog {
-                at_ms: *at_ms,
-                from: *from,
-                to: *to,
-                by: *by,
-            }),
-        }
+/// Adds one control output to the trial's log.
+fn log(record: &mut TaskTrialRecord, o: &ControlOutput) {
+    match o {
+        ControlOutput::Command(c) => record.commands.push(c.clone()),
+        ControlOutput::Stop { at_ms, reason } => record.stops.push(StopLog {
+            at_ms: *at_ms,
+            reason: *reason,
+        }),
+        ControlOutput::ModeChanged {
+            at_ms,
+            from,
+            to,
+            by,
+        } => record.mode_changes.push(ModeChangeLog {
+            at_ms: *at_ms,
+            from: *from,
+            to: *to,
+            by: *by,
+        }),
     }
 }
 
@@ -338,30 +332,28 @@ fn run_inner(
         }
         TaskPilot::new(pilot, &p.setup.task, &p.robot)
     });
-    let mut trial = Trial {
-        record: TaskTrialRecord {
-            user: p.user.id.clone(),
-            date: p.setup.date,
-            at_utc: now_utc(),
-            task: task_id.name().to_string(),
-            pilot: if pilot.is_some() {
-                Pilot::Scripted
-            } else {
-                Pilot::Participant
-            },
-            completed: false,
-            time_s: 0.0,
-            time_limit_s: p.setup.time_limit_s,
-            mode_switches: 0,
-            switching_time_s: 0.0,
-            collisions: 0,
-            ended_by: None,
-            commands: Vec::new(),
-            mode_changes: Vec::new(),
-            stops: Vec::new(),
-            classifier: p.description.clone(),
-            stability: p.user.stability,
+    let mut trial = TaskTrialRecord {
+        user: p.user.id.clone(),
+        date: p.setup.date,
+        at_utc: now_utc(),
+        task: task_id.name().to_string(),
+        pilot: if pilot.is_some() {
+            Pilot::Scripted
+        } else {
+            Pilot::Participant
         },
+        completed: false,
+        time_s: 0.0,
+        time_limit_s: p.setup.time_limit_s,
+        mode_switches: 0,
+        switching_time_s: 0.0,
+        collisions: 0,
+        ended_by: None,
+        commands: Vec::new(),
+        mode_changes: Vec::new(),
+        stops: Vec::new(),
+        classifier: p.description.clone(),
+        stability: p.user.stability,
     };
     let origin = p.setup.clock.now();
     let clock_ms = |c: &Arc<dyn Clock>| (c.now().saturating_sub(origin)).as_secs_f64() * 1000.0;
@@ -424,7 +416,7 @@ fn run_inner(
                 ControlOutput::Stop { .. } => p.robot.stop(),
                 ControlOutput::ModeChanged { .. } => {}
             }
-            trial.log(o);
+            log(&mut trial, o);
             listening = listening && sink(LiveUpdate::Control(o.clone()));
         }
         p.robot
@@ -467,11 +459,19 @@ fn run_inner(
             && now_ms >= next_snapshot_ms
         {
             next_snapshot_ms = now_ms + period;
-            let snap = snapshot(&p, &trial, &last, now_ms, last_decision_ms, pilot.as_ref());
+            let snap = snapshot(
+                &p,
+                &trial,
+                &last,
+                now_ms,
+                last_decision_ms,
+                complete,
+                pilot.as_ref(),
+            );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
         }
         if complete {
-            trial.record.completed = true;
+            trial.completed = true;
             break None;
         }
         if now_ms >= p.setup.time_limit_s * 1000.0 {
@@ -485,15 +485,15 @@ fn run_inner(
     p.robot.stop();
     let stats = p.controller.stats();
     let st = p.robot.state();
-    trial.record.time_s = now_ms / 1000.0;
-    trial.record.mode_switches = stats.mode_switches;
-    trial.record.switching_time_s = stats.switching_time_ms / 1000.0;
-    trial.record.collisions = st.collisions;
-    trial.record.ended_by = ended_by;
+    trial.time_s = now_ms / 1000.0;
+    trial.mode_switches = stats.mode_switches;
+    trial.switching_time_s = stats.switching_time_ms / 1000.0;
+    trial.collisions = st.collisions;
+    trial.ended_by = ended_by;
     // stored before the threads are joined: a hung device must not lose the trial
-    let stored = p.setup.store.add_task_trial(&trial.record);
+    let stored = p.setup.store.add_task_trial(&trial);
     if stored.is_ok() {
-        sink(LiveUpdate::Ended(Box::new(trial.record)));
+        sink(LiveUpdate::Ended(Box::new(trial)));
     }
     drop(dec_rx);
     acquisition.stop();
@@ -503,10 +503,11 @@ fn run_inner(
 
 fn snapshot(
     p: &Prepared,
-    trial: &Trial,
+    trial: &TaskTrialRecord,
     last: &Option<Stride>,
     now_ms: f64,
     last_decision_ms: f64,
+    complete: bool,
     pilot: Option<&TaskPilot>,
 ) -> LiveSnapshot {
     let c = &p.controller;
@@ -530,14 +531,14 @@ fn snapshot(
         let wrist = p.robot.render_depth(CameraId::Wrist, w, h).ok()?;
         Some([head, wrist])
     });
-    let n = trial.record.commands.len();
+    let n = trial.commands.len();
     LiveSnapshot {
         now_ms,
         mode: c.mode(),
         bindings: c.mapping().of_mode(c.mode()).copied().collect(),
         safety: c.safety(),
         arms,
-        recent_commands: trial.record.commands[n.saturating_sub(8)..].to_vec(),
+        recent_commands: trial.commands[n.saturating_sub(8)..].to_vec(),
         decision_age_ms: now_ms - last_decision_ms,
         decision_timeout_ms: p.user.stability.decision_timeout_ms,
         chord_held_ms: c.chord_held_ms(now_ms),
@@ -551,7 +552,7 @@ fn snapshot(
             criterion: p.setup.task.id.criterion().to_string(),
             elapsed_s: now_ms / 1000.0,
             time_limit_s: p.setup.time_limit_s,
-            complete: p.setup.task.is_complete(&p.robot),
+            complete,
             subgoals: pilot.map(TaskPilot::progress),
         }),
         cameras,

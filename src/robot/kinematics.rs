@@ -417,6 +417,16 @@ pub fn base_for_point(
     )
 }
 
+/// An angle brought into [−π, π) (headings, bearings, heading errors).
+pub fn wrap_pi(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let mut x = (a + std::f64::consts::PI) % t;
+    if x < 0.0 {
+        x += t;
+    }
+    x - std::f64::consts::PI
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -132,15 +132,6 @@ fn approach(v: f64, target: f64, dv: f64) -> f64 {
     }
 }
 
-fn wrap_pi(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut x = (a + std::f64::consts::PI) % t;
-    if x < 0.0 {
-        x += t;
-    }
-    x - std::f64::consts::PI
-}
-
 impl SimRobot {
     /// The default home (see [`SimConfig::default`]) with a seed.
     pub fn new(seed: u64) -> Self {
@@ -541,7 +532,7 @@ impl SimRobot {
             let nb = BasePose::new(
                 self.base.x_m + v * mid.cos() * DT_S,
                 self.base.y_m + v * mid.sin() * DT_S,
-                wrap_pi(self.base.heading_rad + w * DT_S),
+                kinematics::wrap_pi(self.base.heading_rad + w * DT_S),
             );
             let d = self.depths_at(&nb, &self.joints, true, true);
             let base_deeper = Self::deeper(d.base, self.depths.base);

@@ -12,7 +12,7 @@
 
 use crate::control::{Mode, ModeMapping};
 use crate::robot::tasks::{Subgoal, Task};
-use crate::robot::{Dof, Robot, SimRobot};
+use crate::robot::{Dof, Robot, SimRobot, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
 
@@ -40,10 +40,8 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
             // there: only the final heading is left (the bearing to a point a few centimetres
             // away means nothing)
             error = [None; 8];
-            let turn = (b.heading_rad - state.base.heading_rad + std::f64::consts::PI)
-                .rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
-            error[Dof::BaseAngular.index()] = Some(turn);
+            error[Dof::BaseAngular.index()] =
+                Some(kinematics::wrap_pi(b.heading_rad - state.base.heading_rad));
         }
     }
     let mut goals: Vec<AxisGoal> = Dof::ALL

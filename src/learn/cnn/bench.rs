@@ -63,7 +63,8 @@ fn random_windows(rng: &mut Xoshiro256PlusPlus, n: usize) -> (Vec<f32>, Vec<u32>
 }
 
 /// Percentile `q` (0–1) of sorted values, nearest rank.
-fn percentile(sorted: &[f64], q: f64) -> f64 {
+/// The `q` quantile of sorted values, nearest rank (NaN for none).
+pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }

@@ -111,15 +111,6 @@ pub enum Subgoal {
     },
 }
 
-fn wrap_pi(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let mut x = (a + std::f64::consts::PI) % t;
-    if x < 0.0 {
-        x += t;
-    }
-    x - std::f64::consts::PI
-}
-
 fn within(cur: f64, target: Option<f64>, tol: f64) -> bool {
     target.is_none_or(|t| (cur - t).abs() <= tol)
 }
@@ -141,15 +132,16 @@ fn drive_error(b: &BaseTarget, st: &RobotState) -> (f64, f64) {
     let h = st.base.heading_rad;
     if d > b.tol_m * 0.5 {
         let bearing = dy.atan2(dx);
-        let behind = wrap_pi(bearing - h).abs() > std::f64::consts::FRAC_PI_2;
-        let keep_heading = wrap_pi(b.heading_rad - h).abs() < std::f64::consts::FRAC_PI_2;
+        let behind = kinematics::wrap_pi(bearing - h).abs() > std::f64::consts::FRAC_PI_2;
+        let keep_heading =
+            kinematics::wrap_pi(b.heading_rad - h).abs() < std::f64::consts::FRAC_PI_2;
         let reverse = behind && (d < 0.6 || keep_heading);
         let facing = if reverse {
             bearing + std::f64::consts::PI
         } else {
             bearing
         };
-        let e = wrap_pi(facing - h);
+        let e = kinematics::wrap_pi(facing - h);
         let along = if e.abs() > 0.1 {
             0.0
         } else if reverse {
@@ -159,7 +151,7 @@ fn drive_error(b: &BaseTarget, st: &RobotState) -> (f64, f64) {
         };
         (along, e)
     } else {
-        (0.0, wrap_pi(b.heading_rad - h))
+        (0.0, kinematics::wrap_pi(b.heading_rad - h))
     }
 }
 
@@ -202,7 +194,8 @@ impl Subgoal {
         match self {
             Subgoal::DriveTo(b) => {
                 let d = ((st.base.x_m - b.x_m).powi(2) + (st.base.y_m - b.y_m).powi(2)).sqrt();
-                d <= b.tol_m && wrap_pi(st.base.heading_rad - b.heading_rad).abs() <= b.tol_rad
+                d <= b.tol_m
+                    && kinematics::wrap_pi(st.base.heading_rad - b.heading_rad).abs() <= b.tol_rad
             }
             Subgoal::PoseArm(a) => {
                 let j = &st.joints;
