@@ -4,6 +4,7 @@
 //! and (in later modules) protocols, learning, control, robot simulation and records.
 //! Nothing here draws to or reads from a terminal; `tui` is a thin shell over this core.
 
+pub mod autonomy;
 pub mod cli;
 pub mod clock;
 pub mod config_file;

@@ -1,0 +1,1 @@
+//! Object alignment: detector, IK, blending (filled in by the alignment work).

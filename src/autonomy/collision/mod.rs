@@ -1,0 +1,1 @@
+//! The always-on LiDAR collision monitor (filled in by the collision work).
