@@ -11,9 +11,11 @@
 //! | [`modeswitch`] | demonstrations, features, RBF SVM (LIBSVM) and automatic mode switching |
 
 pub mod align;
+pub mod assist;
 pub mod collision;
 pub mod condition;
 pub mod modeswitch;
 pub mod navigate;
 
+pub use assist::{AssistStats, AssistView, SharedAutonomy};
 pub use condition::Condition;

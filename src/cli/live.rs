@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use super::args::OutputFormat;
 
+use crate::autonomy::Condition;
 use crate::clock::ManualClock;
 use crate::control::MotionSpeeds;
 use crate::learn::{ClassifierChoice, build_classifiers};
@@ -64,17 +65,29 @@ pub struct LiveArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
+    /// Shared autonomy: teleop, align, room, align+room or auto-mode (the LiDAR collision
+    /// monitor is always on).
+    #[arg(long, default_value = "teleop", value_parser = parse_condition)]
+    pub autonomy: Condition,
+}
+
+fn parse_condition(s: &str) -> Result<Condition, String> {
+    s.parse()
 }
 
 /// The task trial as the issue asks it printed.
 #[derive(Debug, Serialize)]
 struct TrialSummary<'a> {
     task: &'a str,
+    autonomy: Condition,
     completed: bool,
     time_s: f64,
     mode_switches: u32,
     switching_time_s: f64,
     collisions: u32,
+    /// Episodes in which the LiDAR collision monitor slowed or stopped the base.
+    monitor_interventions: u32,
+    monitor_stops: u32,
     commands: usize,
     ended_by: Option<&'a str>,
 }
@@ -133,6 +146,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             task: Task::new(task_id, a.seed),
             time_limit_s: a.time_limit_s,
             speeds: MotionSpeeds::default(),
+            autonomy: a.autonomy,
             snapshot_hz: 0.0,
             cameras: None,
         },
@@ -154,19 +168,24 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let r = outcome.context("the live session stopped")?;
     let summary = TrialSummary {
         task: &r.task,
+        autonomy: r.autonomy,
         completed: r.completed,
         time_s: r.time_s,
         mode_switches: r.mode_switches,
         switching_time_s: r.switching_time_s,
         collisions: r.collisions,
+        monitor_interventions: r.assist.monitor_interventions,
+        monitor_stops: r.assist.monitor_stops,
         commands: r.commands.len(),
         ended_by: r.ended_by.as_deref(),
     };
     match a.format {
         OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
         OutputFormat::Table => println!(
-            "{}: {} in {:.1} s, {} mode switches ({:.1} s switching), {} collisions, {} commands{}",
+            "{} ({}): {} in {:.1} s, {} mode switches ({:.1} s switching), {} collisions, \
+             collision monitor {} interventions ({} stops), {} commands{}",
             r.task,
+            r.autonomy,
             if r.completed {
                 "completed"
             } else {
@@ -176,6 +195,8 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             r.mode_switches,
             r.switching_time_s,
             r.collisions,
+            r.assist.monitor_interventions,
+            r.assist.monitor_stops,
             r.commands.len(),
             r.ended_by
                 .as_deref()

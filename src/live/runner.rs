@@ -9,6 +9,8 @@ use std::time::{Duration, Instant};
 
 use chrono::NaiveDate;
 
+use crate::autonomy::collision::MonitorConfig;
+use crate::autonomy::{Condition, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
     ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
@@ -16,7 +18,7 @@ use crate::control::{
 use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
-use crate::robot::{CameraId, Robot, SimRobot, drawing};
+use crate::robot::{CameraId, JointCommand, Robot, SimRobot, drawing};
 use crate::signal::acquisition::{
     Acquisition, AcquisitionConfig, AcquisitionEvent, queue_capacity,
 };
@@ -53,6 +55,8 @@ pub struct LiveSetup {
     pub task: Task,
     pub time_limit_s: f64,
     pub speeds: MotionSpeeds,
+    /// The shared autonomy of this trial (the collision monitor is always on).
+    pub autonomy: Condition,
     /// Snapshots per second of session time for a screen (0: none).
     pub snapshot_hz: f64,
     /// Render the head and wrist cameras into snapshots, at this size (cells).
@@ -184,6 +188,9 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
 /// scheduled 400 ms ahead always lands on the same sample: the run is deterministic. It adds
 /// 0.4 s of motor delay to the pilot's reaction time in headless runs.
 pub const LOCKSTEP_MOTOR_LEAD_S: f64 = 0.4;
+
+/// How fast the base may push into contact in a pushing task (the door), m/s.
+pub const PUSH_CREEP_MPS: f64 = 0.04;
 
 /// One stride from the decoder thread.
 struct Stride {
@@ -354,7 +361,17 @@ fn run_inner(
         stops: Vec::new(),
         classifier: p.description.clone(),
         stability: p.user.stability,
+        autonomy: p.setup.autonomy,
+        assist: Default::default(),
     };
+    let monitor = MonitorConfig {
+        push_creep_mps: task_id.pushes_with_base().then_some(PUSH_CREEP_MPS),
+        ..MonitorConfig::default()
+    };
+    let mut assist = SharedAutonomy::new(p.setup.autonomy, monitor);
+    // the user's latest command, valid until its slot ends
+    let mut user_cmd: Option<JointCommand> = None;
+    let mut seen_collisions = 0;
     let origin = p.setup.clock.now();
     let clock_ms = |c: &Arc<dyn Clock>| (c.now().saturating_sub(origin)).as_secs_f64() * 1000.0;
     let snapshot_period_ms = (p.setup.snapshot_hz > 0.0).then(|| 1000.0 / p.setup.snapshot_hz);
@@ -406,22 +423,45 @@ fn run_inner(
         for o in &outs {
             match o {
                 ControlOutput::Command(slot) => {
-                    let cmd = p.setup.speeds.joint_command(slot);
-                    if let Err(e) = p.robot.command(&cmd) {
-                        // on doubt, stop
-                        tracing::error!(error = %e, "robot refused a command; stopping");
-                        p.robot.stop();
-                    }
+                    user_cmd = Some(p.setup.speeds.joint_command(slot));
                 }
-                ControlOutput::Stop { .. } => p.robot.stop(),
+                ControlOutput::Stop { .. } => {
+                    user_cmd = None;
+                    p.robot.stop();
+                }
                 ControlOutput::ModeChanged { .. } => {}
             }
             log(&mut trial, o);
             listening = listening && sink(LiveUpdate::Control(o.clone()));
         }
-        p.robot
-            .advance_to(now_ms / 1000.0)
-            .map_err(|e| e.to_string())?;
+        let now_s = now_ms / 1000.0;
+        let live = p.controller.safety() == crate::control::SafetyState::Live;
+        let current = user_cmd.filter(|c| c.until_s > now_s);
+        if let Some(cmd) = assist.step(now_s, current.as_ref(), &p.robot, live)
+            && let Err(e) = p.robot.command(&cmd)
+        {
+            // on doubt, stop
+            tracing::error!(error = %e, "robot refused a command; stopping");
+            user_cmd = None;
+            p.robot.stop();
+        }
+        p.robot.advance_to(now_s).map_err(|e| e.to_string())?;
+        let st = p.robot.state();
+        if st.collisions > seen_collisions {
+            seen_collisions = st.collisions;
+            tracing::warn!(
+                t_s = now_s,
+                collisions = st.collisions,
+                base_blocked = st.base_blocked,
+                arm_blocked = st.arm_blocked,
+                base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
+                lift_m = st.joints.lift_m,
+                arm_m = st.joints.arm_m,
+                velocity = ?st.velocity,
+                monitor = ?assist.view().monitor,
+                "collision"
+            );
+        }
         let complete = p.setup.task.is_complete(&p.robot);
         if let Some(tp) = pilot.as_mut() {
             tp.update(
@@ -449,6 +489,8 @@ fn run_inner(
                 base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
                 lift_m = st.joints.lift_m,
                 arm_m = st.joints.arm_m,
+                collisions = st.collisions,
+                monitor = ?assist.view().monitor.map(|v| v.zone),
                 "live"
             );
         }
@@ -467,6 +509,7 @@ fn run_inner(
                 last_decision_ms,
                 complete,
                 pilot.as_ref(),
+                &assist,
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
         }
@@ -489,6 +532,7 @@ fn run_inner(
     trial.mode_switches = stats.mode_switches;
     trial.switching_time_s = stats.switching_time_ms / 1000.0;
     trial.collisions = st.collisions;
+    trial.assist = assist.stats();
     trial.ended_by = ended_by;
     // stored before the threads are joined: a hung device must not lose the trial
     let stored = p.setup.store.add_task_trial(&trial);
@@ -509,6 +553,7 @@ fn snapshot(
     last_decision_ms: f64,
     complete: bool,
     pilot: Option<&TaskPilot>,
+    assist: &SharedAutonomy,
 ) -> LiveSnapshot {
     let c = &p.controller;
     let stats = c.stats();
@@ -560,5 +605,6 @@ fn snapshot(
         contact_new_bad: last.as_ref().map_or([0; 2], |s| s.new_bad),
         lidar_points: p.robot.lidar().points_world(),
         vote_window: p.user.stability.vote_window,
+        assist: assist.view(),
     }
 }

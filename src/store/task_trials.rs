@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Store;
 use super::error::StoreError;
+use crate::autonomy::{AssistStats, Condition};
 use crate::control::{CommandSlot, Mode, StabilityParams, StopReason, SwitchSource};
 use crate::signal::Arm;
 
@@ -62,6 +63,10 @@ pub struct TaskTrialRecord {
     pub stops: Vec<StopLog>,
     pub classifier: BTreeMap<Arm, String>,
     pub stability: StabilityParams,
+    /// The shared autonomy the trial ran with (the collision monitor is always on).
+    pub autonomy: Condition,
+    /// What the assistance did (collision monitor interventions).
+    pub assist: AssistStats,
 }
 
 impl Store {

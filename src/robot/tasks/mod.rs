@@ -86,6 +86,12 @@ impl TaskId {
     pub fn criterion(self) -> &'static str {
         criteria::describe(self)
     }
+
+    /// Whether the task is done by pushing with the base (the door): the collision monitor then
+    /// lets the base creep into contact instead of stopping before it.
+    pub fn pushes_with_base(self) -> bool {
+        self == TaskId::OpenDoor
+    }
 }
 
 impl std::fmt::Display for TaskId {

@@ -200,6 +200,7 @@ impl LiveScreen {
                 task: Task::new(task, seed),
                 time_limit_s: TIME_LIMIT_S,
                 speeds: MotionSpeeds::default(),
+                autonomy: crate::autonomy::Condition::Teleop,
                 snapshot_hz: SNAPSHOT_HZ,
                 cameras: Some(CAMERA_PX),
             },
