@@ -59,6 +59,25 @@ impl DepthImage {
     }
 }
 
+/// The viewing direction of pixel (`col`, `row`) in the camera frame (x the optical axis, y
+/// left, z up), scaled so its x component is 1: a pixel's 3-D point in the camera frame is
+/// `depth_m × pixel_direction(…)`, since depth is measured along the optical axis. The exact
+/// inverse of [`render`]'s ray for that pixel (back-projection for detectors and the
+/// alignment assist).
+pub fn pixel_direction(
+    camera: CameraId,
+    width: usize,
+    height: usize,
+    col: usize,
+    row: usize,
+) -> Vector3<f64> {
+    let (hfov, vfov) = camera.fov_rad();
+    let (tx, ty) = ((hfov / 2.0).tan(), (vfov / 2.0).tan());
+    let u = 1.0 - 2.0 * (col as f64 + 0.5) / width.max(1) as f64;
+    let v = 1.0 - 2.0 * (row as f64 + 0.5) / height.max(1) as f64;
+    Vector3::new(1.0, u * tx, v * ty)
+}
+
 /// Renders one camera; the link carrying the camera is left out of its own view.
 pub fn render(
     scene: &Scene,
