@@ -4,7 +4,7 @@
 //! a `SimRobot` at 25 Hz with a resting user.
 
 use myoteleop::autonomy::align::{
-    ASSISTED, AlignParams, Aligner, Detection, DetectorParams, detect,
+    ASSISTED, AlignParams, Aligner, Detection, DetectorParams, detect, detect_in_head_view,
 };
 use myoteleop::control::MotionSpeeds;
 use myoteleop::robot::camera::CameraId;
@@ -64,11 +64,7 @@ fn true_centre(sim: &SimRobot, id: ObjectId) -> Vector3<f64> {
 }
 
 fn head_detect(sim: &SimRobot, query: &str, seed: u64) -> Vec<Detection> {
-    let img = sim.render_depth(CameraId::Head, W, H).unwrap();
-    // The camera pose from the robot's state alone (what a real robot would have).
-    let s = sim.state();
-    let pose = kinematics::forward(&s.base, &s.joints).head_camera;
-    detect(&img, &pose, query, seed, &DetectorParams::default()).unwrap()
+    detect_in_head_view(sim, query, seed, W, H, &DetectorParams::default()).unwrap()
 }
 
 /// Φ(x), the standard normal CDF (Abramowitz–Stegun 7.1.26 erf, |error| < 1.5e-7).

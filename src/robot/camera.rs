@@ -130,3 +130,26 @@ pub fn render(
         hit,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_directions_span_the_field_of_view() {
+        // Odd sizes: the middle pixel looks along the optical axis.
+        assert!((pixel_direction(CameraId::Head, 5, 3, 2, 1) - Vector3::x()).norm() < 1e-12);
+        // The top-left pixel's centre is half a pixel inside the field of view's corner; left
+        // is +y, up is +z in the camera frame.
+        let (w, h) = (80, 40);
+        let d = pixel_direction(CameraId::Head, w, h, 0, 0);
+        let (hfov, vfov) = CameraId::Head.fov_rad();
+        let az = d.y.atan();
+        let el = d.z.atan();
+        let half_px_h = hfov / w as f64 / 2.0;
+        let half_px_v = vfov / h as f64 / 2.0;
+        assert!(az > 0.0 && (az - hfov / 2.0).abs() < half_px_h * 1.2);
+        assert!(el > 0.0 && (el - vfov / 2.0).abs() < half_px_v * 1.2);
+        assert_eq!(d.x, 1.0);
+    }
+}

@@ -40,8 +40,10 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use super::AlignError;
-use crate::robot::camera::{self, DepthImage};
+use crate::robot::Robot;
+use crate::robot::camera::{self, CameraId, DepthImage};
 use crate::robot::home::ObjectId;
+use crate::robot::kinematics;
 
 /// Words that carry no description.
 const STOP_WORDS: &[&str] = &[
@@ -373,6 +375,24 @@ pub fn detect(
     Ok(out)
 }
 
+/// Renders the head camera at `width × height` through the [`Robot`] trait and detects
+/// `query` in it; the camera pose comes from the robot's state (base, joints with the head's
+/// pan and tilt) by forward kinematics, as on a real robot. 160 × 96 gives centroids within a
+/// few millimetres at table distance (the render dominates the cost; see the bench).
+pub fn detect_in_head_view<R: Robot + ?Sized>(
+    robot: &R,
+    query: &str,
+    seed: u64,
+    width: usize,
+    height: usize,
+    params: &DetectorParams,
+) -> Result<Vec<Detection>, AlignError> {
+    let image = robot.render_depth(CameraId::Head, width, height)?;
+    let state = robot.state();
+    let pose = kinematics::forward(&state.base, &state.joints).head_camera;
+    detect(&image, &pose, query, seed, params)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -427,7 +447,7 @@ mod tests {
     #[test]
     fn bad_inputs_are_errors() {
         let img = DepthImage {
-            camera: camera::CameraId::Head,
+            camera: CameraId::Head,
             width: 2,
             height: 2,
             depth_m: vec![1.0; 3],

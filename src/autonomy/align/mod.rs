@@ -11,7 +11,7 @@
 //!
 //! | file | holds | library |
 //! |---|---|---|
-//! | [`detector`] | the detector model: object attributes, text match, seeded appearance noise, visibility, confidence, masks → 2-D boxes and 3-D centroids | nalgebra (back-projection), rand / rand_distr / rand_xoshiro (seeded noise) |
+//! | [`detector`] | the detector model: object attributes, text match, seeded appearance noise, visibility, confidence, masks → 2-D boxes and 3-D centroids; `detect_in_head_view` renders and detects through the `Robot` trait | nalgebra (back-projection), rand / rand_distr / rand_xoshiro (seeded noise) |
 //! | [`ik`] | the alignment configuration: heading that puts the target on the arm's line (−y of the base), lift for the grasp centre at the target's height | nalgebra, `robot::kinematics` |
 //! | [`blend`] | α from confidence, `u = u_h + α·u_a` on base rotation and lift | — |
 //! | [`aligner`] | [`Aligner`]: target, α, per-tick saturated proportional `u_a`, done within 2° / 1 cm | — |
@@ -35,12 +35,14 @@ pub mod ik;
 
 pub use aligner::{AlignParams, Aligner, AssistStep};
 pub use blend::{ASSISTED, AlphaMap, AssistCommand, blend};
-pub use detector::{Detection, DetectorParams, PixelBox, detect};
+pub use detector::{Detection, DetectorParams, PixelBox, detect, detect_in_head_view};
 pub use ik::{AlignConfig, align_config};
 
 /// Errors of the alignment assist; each names the value that was wrong.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, PartialEq, thiserror::Error)]
 pub enum AlignError {
+    #[error("camera: {0}")]
+    Camera(#[from] crate::robot::RobotError),
     #[error("{field} must be a finite number, got {value}")]
     NotFinite { field: &'static str, value: f64 },
     #[error("the query {0:?} names nothing (only stop words)")]
