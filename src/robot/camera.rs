@@ -59,6 +59,25 @@ impl DepthImage {
     }
 }
 
+/// The viewing direction of pixel (`col`, `row`) in the camera frame (x the optical axis, y
+/// left, z up), scaled so its x component is 1: a pixel's 3-D point in the camera frame is
+/// `depth_m × pixel_direction(…)`, since depth is measured along the optical axis. The exact
+/// inverse of [`render`]'s ray for that pixel (back-projection for detectors and the
+/// alignment assist).
+pub fn pixel_direction(
+    camera: CameraId,
+    width: usize,
+    height: usize,
+    col: usize,
+    row: usize,
+) -> Vector3<f64> {
+    let (hfov, vfov) = camera.fov_rad();
+    let (tx, ty) = ((hfov / 2.0).tan(), (vfov / 2.0).tan());
+    let u = 1.0 - 2.0 * (col as f64 + 0.5) / width.max(1) as f64;
+    let v = 1.0 - 2.0 * (row as f64 + 0.5) / height.max(1) as f64;
+    Vector3::new(1.0, u * tx, v * ty)
+}
+
 /// Renders one camera; the link carrying the camera is left out of its own view.
 pub fn render(
     scene: &Scene,
@@ -110,4 +129,27 @@ pub fn render(
         depth_m,
         hit,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_directions_span_the_field_of_view() {
+        // Odd sizes: the middle pixel looks along the optical axis.
+        assert!((pixel_direction(CameraId::Head, 5, 3, 2, 1) - Vector3::x()).norm() < 1e-12);
+        // The top-left pixel's centre is half a pixel inside the field of view's corner; left
+        // is +y, up is +z in the camera frame.
+        let (w, h) = (80, 40);
+        let d = pixel_direction(CameraId::Head, w, h, 0, 0);
+        let (hfov, vfov) = CameraId::Head.fov_rad();
+        let az = d.y.atan();
+        let el = d.z.atan();
+        let half_px_h = hfov / w as f64 / 2.0;
+        let half_px_v = vfov / h as f64 / 2.0;
+        assert!(az > 0.0 && (az - hfov / 2.0).abs() < half_px_h * 1.2);
+        assert!(el > 0.0 && (el - vfov / 2.0).abs() < half_px_v * 1.2);
+        assert_eq!(d.x, 1.0);
+    }
 }
