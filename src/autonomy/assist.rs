@@ -5,8 +5,14 @@
 use serde::{Deserialize, Serialize};
 
 use super::Condition;
+use super::align::{AlignParams, Aligner, DetectorParams, detect_in_head_view};
 use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict, Zone};
-use crate::robot::{Dof, JointCommand, Robot};
+use crate::control::MotionSpeeds;
+use crate::robot::{Dof, JointCommand, ObjectId, Robot};
+
+/// Head-camera image size the detector runs on (the size its centroid accuracy was measured at).
+pub const DETECT_WIDTH: usize = 160;
+pub const DETECT_HEIGHT: usize = 96;
 
 /// How often the laser is read (s): Stretch's RPLidar A1 turns at about 10 Hz.
 pub const SCAN_PERIOD_S: f64 = 0.1;
@@ -26,16 +32,58 @@ pub struct AssistStats {
     pub reach_interventions: u32,
 }
 
+/// Object alignment's state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AlignState {
+    /// No target named (or alignment is not on in this condition).
+    Idle,
+    /// Turning the base and setting the lift towards the detection.
+    Aligning {
+        query: String,
+        label: String,
+        alpha: f64,
+        /// What the detection really was (simulation truth: for the pilot and the log).
+        object: ObjectId,
+    },
+    /// Aligned; control is the user's again.
+    Aligned { query: String, label: String },
+    /// The detector found nothing for the query.
+    NotFound { query: String },
+    /// Found but cannot align (too close, lift out of range) or not on in this condition.
+    Refused { query: String, reason: String },
+}
+
+impl AlignState {
+    /// One line for the screen.
+    pub fn describe(&self) -> String {
+        match self {
+            AlignState::Idle => "no target".into(),
+            AlignState::Aligning { query, label, alpha, .. } => {
+                format!("aligning to '{label}' (asked '{query}'), α {alpha:.2}")
+            }
+            AlignState::Aligned { label, .. } => format!("aligned to '{label}'"),
+            AlignState::NotFound { query } => format!("'{query}' not found in the head camera"),
+            AlignState::Refused { query, reason } => format!("'{query}': {reason}"),
+        }
+    }
+}
+
 /// The assistance's state for a screen.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssistView {
     pub condition: Condition,
     pub monitor: Option<Verdict>,
+    pub align: AlignState,
 }
 
 /// One session's shared autonomy.
 pub struct SharedAutonomy {
     condition: Condition,
+    speeds: MotionSpeeds,
+    aligner: Option<Aligner>,
+    align_state: AlignState,
+    align_queries: u64,
+    seed: u64,
     monitor: CollisionMonitor,
     reach: ReachGuard,
     reach_limiting: bool,
@@ -47,9 +95,20 @@ pub struct SharedAutonomy {
 }
 
 impl SharedAutonomy {
-    pub fn new(condition: Condition, monitor: MonitorConfig) -> Self {
+    /// `seed` varies the detector's answers between trials (each query gets its own).
+    pub fn new(
+        condition: Condition,
+        monitor: MonitorConfig,
+        speeds: MotionSpeeds,
+        seed: u64,
+    ) -> Self {
         SharedAutonomy {
             condition,
+            speeds,
+            aligner: None,
+            align_state: AlignState::Idle,
+            align_queries: 0,
+            seed,
             monitor: CollisionMonitor::new(monitor),
             reach: ReachGuard::new(ReachConfig::default()),
             reach_limiting: false,
@@ -73,7 +132,71 @@ impl SharedAutonomy {
         AssistView {
             condition: self.condition,
             monitor: self.last_verdict,
+            align: self.align_state.clone(),
         }
+    }
+
+    pub fn align_state(&self) -> &AlignState {
+        &self.align_state
+    }
+
+    /// The user names a target object: the detector looks at the head camera's view and the
+    /// best detection becomes the alignment target (replacing any earlier one).
+    pub fn request_align(&mut self, query: &str, robot: &dyn Robot) -> &AlignState {
+        let query = query.trim().to_string();
+        self.aligner = None;
+        if !self.condition.aligns() {
+            self.align_state = AlignState::Refused {
+                query,
+                reason: format!("object alignment is off in this trial ({})", self.condition),
+            };
+            return &self.align_state;
+        }
+        self.align_queries += 1;
+        let seed = self.seed.wrapping_mul(1_000_003).wrapping_add(self.align_queries);
+        let found = detect_in_head_view(
+            robot,
+            &query,
+            seed,
+            DETECT_WIDTH,
+            DETECT_HEIGHT,
+            &DetectorParams::default(),
+        );
+        self.align_state = match found {
+            Err(e) => AlignState::Refused {
+                query,
+                reason: e.to_string(),
+            },
+            Ok(dets) => match dets.first() {
+                None => AlignState::NotFound { query },
+                Some(d) => {
+                    match Aligner::from_detection(d, &robot.state(), AlignParams::default()) {
+                        Ok(a) => {
+                            let st = AlignState::Aligning {
+                                query,
+                                label: d.label.clone(),
+                                alpha: a.alpha(),
+                                object: d.object,
+                            };
+                            self.aligner = Some(a);
+                            st
+                        }
+                        Err(e) => AlignState::Refused {
+                            query,
+                            reason: e.to_string(),
+                        },
+                    }
+                }
+            },
+        };
+        tracing::info!(state = ?self.align_state, "alignment request");
+        &self.align_state
+    }
+
+    /// The user (or the clinician) cancels alignment.
+    pub fn cancel_align(&mut self) {
+        self.aligner = None;
+        self.align_state = AlignState::Idle;
     }
 
     /// The command for the robot at `t_s`, given the user's command still in its slot (`None`
@@ -94,8 +217,36 @@ impl SharedAutonomy {
             self.last_verdict = None;
             return None;
         }
-        let mut cmd = *user?;
         let state = robot.state();
+        let mut cmd = match (&self.aligner, user) {
+            (Some(a), u) => {
+                let u_h = u.copied().unwrap_or(JointCommand::new(t_s + ASSIST_SLOT_S));
+                match a.command(&u_h, &state, &self.speeds) {
+                    Ok((cmd, step)) => {
+                        if step.done {
+                            // coarse alignment only: once there, control is the user's again
+                            if let AlignState::Aligning { query, label, .. } = &self.align_state {
+                                self.align_state = AlignState::Aligned {
+                                    query: query.clone(),
+                                    label: label.clone(),
+                                };
+                            }
+                            self.aligner = None;
+                        }
+                        cmd
+                    }
+                    Err(e) => {
+                        self.align_state = AlignState::Refused {
+                            query: a.label().to_string(),
+                            reason: e.to_string(),
+                        };
+                        self.aligner = None;
+                        *user?
+                    }
+                }
+            }
+            (None, u) => *u?,
+        };
         let v = cmd.get(Dof::BaseLinear).unwrap_or(0.0);
         let w = cmd.get(Dof::BaseAngular).unwrap_or(0.0);
         let verdict = self.monitor.limit(t_s, &state.base, v, w);

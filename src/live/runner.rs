@@ -26,6 +26,7 @@ use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{ModeChangeLog, Pilot, StopLog, Store, TaskTrialRecord, User};
+use crate::study::task_pilot::AlignRequest;
 use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
 use crate::worker::Worker;
 
@@ -64,9 +65,13 @@ pub struct LiveSetup {
 }
 
 /// What the clinician can do during a session.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LiveCommand {
     Operator(Operator),
+    /// The user names a target object for alignment (text entry standing in for speech).
+    Align(String),
+    /// Stop aligning.
+    CancelAlign,
     /// End the trial now (not completed) and store it.
     EndTrial,
 }
@@ -337,7 +342,12 @@ fn run_inner(
         if lockstep {
             pilot = pilot.with_motor_lead(fs, LOCKSTEP_MOTOR_LEAD_S);
         }
-        TaskPilot::new(pilot, &p.setup.task, &p.robot)
+        let tp = TaskPilot::new(pilot, &p.setup.task, &p.robot);
+        if p.setup.autonomy.aligns() {
+            tp.with_alignment()
+        } else {
+            tp
+        }
     });
     let mut trial = TaskTrialRecord {
         user: p.user.id.clone(),
@@ -368,7 +378,7 @@ fn run_inner(
         push_creep_mps: task_id.pushes_with_base().then_some(PUSH_CREEP_MPS),
         ..MonitorConfig::default()
     };
-    let mut assist = SharedAutonomy::new(p.setup.autonomy, monitor);
+    let mut assist = SharedAutonomy::new(p.setup.autonomy, monitor, p.setup.speeds, p.setup.task.setup.seed);
     // the user's latest command, valid until its slot ends
     let mut user_cmd: Option<JointCommand> = None;
     let mut seen_collisions = 0;
@@ -410,6 +420,10 @@ fn run_inner(
             match c {
                 LiveCommand::Operator(op) => outs.extend(p.controller.on_operator(now_ms, op)),
                 LiveCommand::EndTrial => end_now = true,
+                LiveCommand::Align(q) => {
+                    assist.request_align(&q, &p.robot);
+                }
+                LiveCommand::CancelAlign => assist.cancel_align(),
             }
         }
         if end_now {
@@ -470,7 +484,15 @@ fn run_inner(
                 p.controller.safety() == crate::control::SafetyState::Live,
                 p.controller.mode(),
                 p.controller.mapping(),
+                assist.align_state(),
             );
+            match tp.take_request() {
+                Some(AlignRequest::Name(q)) => {
+                    assist.request_align(&q, &p.robot);
+                }
+                Some(AlignRequest::Cancel) => assist.cancel_align(),
+                None => {}
+            }
         }
         if let (Some(s), Some(tp)) = (&stride, pilot.as_ref())
             && now_ms >= next_log_ms

@@ -10,9 +10,10 @@
 //! command slot already moves the arm 8 mm. A subgoal is done when the plan says it is reached
 //! or when nothing is left outside the pilot's tolerances for half a second.
 
+use crate::autonomy::assist::AlignState;
 use crate::control::{Mode, ModeMapping};
 use crate::robot::tasks::{Subgoal, Task};
-use crate::robot::{Dof, Robot, SimRobot, kinematics};
+use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
 
@@ -59,6 +60,46 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     goals
 }
 
+/// What the user says to name an object: the everyday word first, then a more specific phrase
+/// when the robot turned to the wrong thing or found nothing.
+pub fn object_queries(id: ObjectId) -> [&'static str; 2] {
+    match id {
+        ObjectId::Cup => ["cup", "cup with straw"],
+        ObjectId::Lid => ["lid", "cup lid"],
+        ObjectId::SmallTowel => ["towel", "small towel"],
+        ObjectId::LargeTowel => ["towel", "large towel"],
+        ObjectId::EnergyDrink => ["can", "energy drink can"],
+        ObjectId::Tablet => ["tablet", "ipad tablet"],
+    }
+}
+
+/// With object alignment on, a precise drive before an object's reach only needs to bring the
+/// object within the arm's reach roughly (m, rad): the alignment turns the base onto it.
+const ALIGN_DRIVE_TOL_M: f64 = 0.06;
+const ALIGN_DRIVE_TOL_RAD: f64 = 0.12;
+
+/// What the pilot says to the alignment.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum AlignRequest {
+    /// "Align to …".
+    Name(String),
+    /// "Stop aligning."
+    Cancel,
+}
+
+/// Where the pilot is with alignment for the current subgoal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum AlignUse {
+    /// Alignment off, or this subgoal has no object to align to.
+    None,
+    /// Will name the object (query index) at the next look.
+    Ask(usize),
+    /// Asked with this query index; waiting for the robot.
+    Waiting(usize),
+    /// Aligned, or given up: reach by hand.
+    Finished,
+}
+
 /// The pilot and where it is in the task's plan.
 #[derive(Debug)]
 pub struct TaskPilot {
@@ -66,6 +107,11 @@ pub struct TaskPilot {
     plan: Vec<Subgoal>,
     done: usize,
     settled_since_s: Option<f64>,
+    /// Object alignment is on in this trial.
+    aligns: bool,
+    align: AlignUse,
+    /// A query for the runner to pass to the alignment, taken by [`TaskPilot::take_request`].
+    request: Option<AlignRequest>,
 }
 
 impl TaskPilot {
@@ -75,6 +121,89 @@ impl TaskPilot {
             plan: task.plan(sim),
             done: 0,
             settled_since_s: None,
+            aligns: false,
+            align: AlignUse::None,
+            request: None,
+        }
+    }
+
+    /// The user will use object alignment where a subgoal reaches for an object to grasp.
+    pub fn with_alignment(mut self) -> TaskPilot {
+        self.aligns = true;
+        self.align = self.align_use(0);
+        self
+    }
+
+    /// The object subgoal `i` reaches for, when the next subgoal grasps it.
+    fn reach_target(&self, i: usize) -> Option<ObjectId> {
+        match (self.plan.get(i), self.plan.get(i + 1)) {
+            (Some(Subgoal::ReachPoint { .. }), Some(Subgoal::Grasp { object: Some(id) })) => {
+                Some(*id)
+            }
+            _ => None,
+        }
+    }
+
+    fn align_use(&self, i: usize) -> AlignUse {
+        if self.aligns && self.reach_target(i).is_some() {
+            AlignUse::Ask(0)
+        } else {
+            AlignUse::None
+        }
+    }
+
+    /// Whether subgoal `i` is a precise drive the alignment makes coarse.
+    fn coarse_drive(&self, i: usize, sim: &SimRobot) -> bool {
+        let Some(Subgoal::DriveTo(b)) = self.plan.get(i) else {
+            return false;
+        };
+        if !(self.aligns && self.reach_target(i + 1).is_some()) {
+            return false;
+        }
+        let st = sim.state();
+        (st.base.x_m - b.x_m).hypot(st.base.y_m - b.y_m) <= ALIGN_DRIVE_TOL_M
+            && kinematics::wrap_pi(st.base.heading_rad - b.heading_rad).abs()
+                <= ALIGN_DRIVE_TOL_RAD
+    }
+
+    /// The object query the user says now, if any (once).
+    pub fn take_request(&mut self) -> Option<AlignRequest> {
+        self.request.take()
+    }
+
+    /// Reads the alignment's state the way the user watches the robot: waits while it aligns,
+    /// names the object more specifically when it turned to the wrong one or found nothing,
+    /// and reaches by hand after a second failure. Returns whether the pilot waits (rests).
+    fn follow_alignment(&mut self, align: &AlignState) -> bool {
+        let Some(id) = self.reach_target(self.done) else {
+            return false;
+        };
+        match self.align {
+            AlignUse::None | AlignUse::Finished => false,
+            AlignUse::Ask(q) => {
+                self.request = Some(AlignRequest::Name(object_queries(id)[q].to_string()));
+                self.align = AlignUse::Waiting(q);
+                true
+            }
+            AlignUse::Waiting(q) => match align {
+                AlignState::Aligning { object, .. } if *object == id => true,
+                AlignState::Aligned { .. } => {
+                    self.align = AlignUse::Finished;
+                    false
+                }
+                AlignState::Idle => true,
+                // the robot turns to the wrong thing, or found nothing: say it better, once
+                _ => {
+                    if q == 0 {
+                        self.align = AlignUse::Ask(1);
+                        true
+                    } else {
+                        self.align = AlignUse::Finished;
+                        self.request = Some(AlignRequest::Cancel);
+                        false
+                    }
+                }
+            },
         }
     }
 
@@ -91,8 +220,8 @@ impl TaskPilot {
         &self.pilot
     }
 
-    /// One look at the robot and the screen (mode, bindings, whether gestures move the robot),
-    /// every stride.
+    /// One look at the robot and the screen (mode, bindings, whether gestures move the robot,
+    /// the alignment's state), every stride.
     pub fn update(
         &mut self,
         now_s: f64,
@@ -100,17 +229,22 @@ impl TaskPilot {
         live: bool,
         mode: Mode,
         mapping: &ModeMapping,
+        align: &AlignState,
     ) {
+        let waiting = self.follow_alignment(align);
         let goals = match self.plan.get(self.done) {
+            Some(_) if waiting => Vec::new(),
             Some(sub) => {
                 let goals = goals_for(sub, sim);
                 let settled = goals.iter().all(|g| g.error.abs() <= g.tolerance)
                     && !matches!(sub, Subgoal::Grasp { .. } | Subgoal::Release);
                 if sub.reached(sim)
+                    || self.coarse_drive(self.done, sim)
                     || (settled && self.settled_since_s.is_some_and(|t| now_s - t >= SETTLE_S))
                 {
                     self.done += 1;
                     self.settled_since_s = None;
+                    self.align = self.align_use(self.done);
                     Vec::new()
                 } else {
                     if !settled {

@@ -282,7 +282,7 @@ impl LiveScreen {
             LiveCommand::EndTrial => self.stage = Stage::Ending,
             _ => {}
         }
-        self.sent.push(cmd);
+        self.sent.push(cmd.clone());
         if let Some(r) = &self.runner {
             r.send(cmd);
         } else if cmd == LiveCommand::EndTrial {
