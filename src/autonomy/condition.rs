@@ -7,9 +7,12 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 /// The study's conditions (issue 7 keys its tables by these names).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+)]
 pub enum Condition {
     /// Pure teleoperation.
+    #[default]
     #[serde(rename = "teleop")]
     Teleop,
     /// Object alignment (base rotation and lift blended towards a named object).

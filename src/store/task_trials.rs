@@ -108,3 +108,24 @@ impl Store {
         )
     }
 }
+
+/// Schema v1 → v2: task trials gained `autonomy` and `assist` at their end. A v1 record is a
+/// v2 record without those bytes, so appending the encoding of (teleop, no interventions) —
+/// what every v1 trial ran with — migrates it. Idempotent: a record that already decodes as
+/// v2 is left alone.
+pub(super) fn migrate_task_trials_v1_to_v2(tree: &sled::Tree) -> sled::Result<()> {
+    let tail = postcard::to_stdvec(&(Condition::Teleop, AssistStats::default()))
+        .expect("encoding two plain values cannot fail");
+    for kv in tree.iter() {
+        let (k, v) = kv?;
+        if postcard::from_bytes::<TaskTrialRecord>(&v).is_ok_and(|_| {
+            postcard::take_from_bytes::<TaskTrialRecord>(&v).is_ok_and(|(_, rest)| rest.is_empty())
+        }) {
+            continue;
+        }
+        let mut nv = v.to_vec();
+        nv.extend_from_slice(&tail);
+        tree.insert(k, nv)?;
+    }
+    Ok(())
+}

@@ -287,7 +287,7 @@ impl App {
             Nav::Stay => return,
             Nav::Go(id) => id,
             Nav::Session(_) => ScreenId::Session,
-            Nav::Live(_) => ScreenId::Live,
+            Nav::Live(..) => ScreenId::Live,
         };
         match self.active {
             ScreenId::Donning if target != ScreenId::Donning => self.donning.stop(),
@@ -307,7 +307,7 @@ impl App {
             Nav::Go(ScreenId::Training) => self.training.enter(&mut self.ctx),
             Nav::Go(ScreenId::MotionTest) => self.motion.enter(&mut self.ctx),
             Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
-            Nav::Live(task) => self.live.enter(task, &mut self.ctx),
+            Nav::Live(task, autonomy) => self.live.enter(task, autonomy, &mut self.ctx),
             _ => {}
         }
         self.active = target;

@@ -81,6 +81,8 @@ pub struct DashboardScreen {
     error: Option<String>,
     /// The task picker, open on this index of [`TaskId::ALL`].
     picker: Option<usize>,
+    /// The picker's shared autonomy for the next trial.
+    autonomy: crate::autonomy::Condition,
 }
 
 impl DashboardScreen {
@@ -147,9 +149,14 @@ impl DashboardScreen {
         match key.code {
             KeyCode::Up | KeyCode::Char('k') => self.picker = Some((i + n - 1) % n),
             KeyCode::Down | KeyCode::Char('j') => self.picker = Some((i + 1) % n),
+            KeyCode::Char('a') => {
+                let all = crate::autonomy::Condition::ALL;
+                let k = all.iter().position(|c| *c == self.autonomy).unwrap_or(0);
+                self.autonomy = all[(k + 1) % all.len()];
+            }
             KeyCode::Enter => {
                 self.picker = None;
-                return Nav::Live(TaskId::ALL[i]);
+                return Nav::Live(TaskId::ALL[i], self.autonomy);
             }
             KeyCode::Esc => self.picker = None,
             _ => {}
@@ -314,7 +321,13 @@ impl Screen for DashboardScreen {
             inner,
         );
         if let Some(selected) = self.picker {
-            frame.render_widget(TaskPicker { selected }, inner);
+            frame.render_widget(
+                TaskPicker {
+                    selected,
+                    autonomy: self.autonomy,
+                },
+                inner,
+            );
         }
     }
 

@@ -5,6 +5,8 @@
 //! clinician's keys into [`LiveCommand`]s. The trial runs on a [`LiveRunner`]; the screen only
 //! reads its updates from the app's channel and never waits on it.
 
+use crate::autonomy::Condition;
+use crate::tui::widgets::TextInput;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -36,6 +38,11 @@ const KEYS: &[(&str, &str)] = &[
     ("r", "resume after a stop (the hands must rest first)"),
     ("n", "next mode (voice stand-in)"),
     ("g", "gesture control on / off (voice stand-in)"),
+    (
+        "a",
+        "align: type an object's name (voice stand-in); Enter aligns base turn and lift to it",
+    ),
+    ("x", "stop aligning (control is all the user's)"),
     (
         "Esc",
         "end the trial (stored); after the end: back to today's dashboard",
@@ -79,6 +86,9 @@ pub fn command_for(key: KeyEvent, gesture_on: bool) -> Option<LiveCommand> {
 /// The live screen.
 pub struct LiveScreen {
     task: Option<TaskId>,
+    autonomy: Condition,
+    /// The "align to" field, while it is open.
+    target: Option<TextInput>,
     stage: Stage,
     /// Which classifier decodes, or why not the CNN.
     notice: Option<String>,
@@ -104,6 +114,8 @@ impl Default for LiveScreen {
     fn default() -> Self {
         LiveScreen {
             task: None,
+            autonomy: Condition::Teleop,
+            target: None,
             stage: Stage::Starting,
             notice: None,
             snapshot: None,
@@ -118,10 +130,11 @@ impl Default for LiveScreen {
 impl LiveScreen {
     /// Starts a trial of `task` for the selected user with each arm's active CNN, or — before
     /// any model is trained — the centroid baseline fitted on today's data (the screen says so).
-    pub fn enter(&mut self, task: TaskId, ctx: &mut Ctx) {
+    pub fn enter(&mut self, task: TaskId, autonomy: Condition, ctx: &mut Ctx) {
         self.leave(ctx);
         *self = LiveScreen {
             task: Some(task),
+            autonomy,
             ..LiveScreen::default()
         };
         if let Err(e) = self.try_start(task, ctx) {
@@ -200,7 +213,7 @@ impl LiveScreen {
                 task: Task::new(task, seed),
                 time_limit_s: TIME_LIMIT_S,
                 speeds: MotionSpeeds::default(),
-                autonomy: crate::autonomy::Condition::Teleop,
+                autonomy: self.autonomy,
                 snapshot_hz: SNAPSHOT_HZ,
                 cameras: Some(CAMERA_PX),
             },
@@ -273,8 +286,38 @@ impl LiveScreen {
                 _ => Nav::Stay,
             };
         }
-        let Some(cmd) = command_for(key, self.gesture_on) else {
-            return Nav::Stay;
+        let cmd = if let Some(field) = self.target.as_mut() {
+            // typing the target object's name (text standing in for speech)
+            match key.code {
+                KeyCode::Enter => {
+                    let q = field.value.trim().to_string();
+                    self.target = None;
+                    if q.is_empty() {
+                        return Nav::Stay;
+                    }
+                    LiveCommand::Align(q)
+                }
+                KeyCode::Esc => {
+                    self.target = None;
+                    return Nav::Stay;
+                }
+                _ => {
+                    field.handle(key);
+                    return Nav::Stay;
+                }
+            }
+        } else {
+            match key.code {
+                KeyCode::Char('a') if self.autonomy.aligns() => {
+                    self.target = Some(TextInput::new(40));
+                    return Nav::Stay;
+                }
+                KeyCode::Char('x') if self.autonomy.aligns() => LiveCommand::CancelAlign,
+                _ => match command_for(key, self.gesture_on) {
+                    Some(c) => c,
+                    None => return Nav::Stay,
+                },
+            }
         };
         match cmd {
             LiveCommand::Operator(Operator::GestureControlOff) => self.gesture_on = false,
@@ -294,9 +337,17 @@ impl LiveScreen {
 
     fn key_bar(&self) -> Line<'static> {
         let text = match &self.stage {
+            Stage::Starting | Stage::Running if self.target.is_some() => {
+                "type the object's name · Enter align to it · Esc cancel".to_string()
+            }
             Stage::Starting | Stage::Running => format!(
-                "space STOP · r resume · n next mode · g gesture control {} · Esc end trial · ? help",
-                if self.gesture_on { "off" } else { "on" }
+                "space STOP · r resume · n next mode · g gesture control {}{} · Esc end trial · ? help",
+                if self.gesture_on { "off" } else { "on" },
+                if self.autonomy.aligns() {
+                    " · a align to… · x stop aligning"
+                } else {
+                    ""
+                }
             ),
             Stage::Ending => "ending the trial: storing it…".to_string(),
             Stage::Ended(_) | Stage::Failed(_) => "Esc / Enter today's dashboard · ? help".into(),

@@ -74,7 +74,7 @@ pub enum Nav {
     /// Open the session screen on a session of this kind.
     Session(SessionKindChoice),
     /// Open the live screen on a trial of this task.
-    Live(crate::robot::tasks::TaskId),
+    Live(crate::robot::tasks::TaskId, crate::autonomy::Condition),
 }
 
 /// A screen of the TUI.

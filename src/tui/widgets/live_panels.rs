@@ -182,6 +182,7 @@ pub fn task_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
         ),
         if late { theme::bad() } else { theme::dim() },
     ));
+    lines.extend(autonomy_lines(snap));
     let r = &snap.robot;
     let mut flags = vec![format!("collisions {}", r.collisions)];
     if let Some(h) = r.held {
@@ -201,6 +202,44 @@ pub fn task_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
             theme::dim()
         },
     ));
+    lines
+}
+
+/// The shared autonomy: condition, the alignment's target and α, the collision monitor.
+pub fn autonomy_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
+    use crate::autonomy::collision::Zone;
+    let a = &snap.assist;
+    let mut lines = vec![Line::from(vec![
+        Span::styled(format!("autonomy {}", a.condition), theme::title()),
+        Span::raw(if a.condition.aligns() {
+            format!("  {}", a.align.describe())
+        } else {
+            String::new()
+        }),
+    ])];
+    let (text, style) = match &a.monitor {
+        None => ("collision monitor: base at rest".to_string(), theme::dim()),
+        Some(v) => {
+            let ttc = v
+                .time_to_collision_s
+                .map(|t| format!(", contact in {t:.1} s"))
+                .unwrap_or_default();
+            let style = match v.zone {
+                Zone::Clear => theme::dim(),
+                Zone::Approach | Zone::Slowdown => theme::warn(),
+                Zone::Stop | Zone::NoScan => theme::bad(),
+            };
+            (
+                format!(
+                    "collision monitor: {} (speed × {:.2}{ttc})",
+                    v.zone.name(),
+                    v.scale
+                ),
+                style,
+            )
+        }
+    };
+    lines.push(Line::styled(text, style));
     lines
 }
 
@@ -229,6 +268,13 @@ pub fn result_lines(r: &TaskTrialRecord) -> Vec<Line<'static>> {
             r.collisions,
             r.commands.len(),
             r.stops.len()
+        )),
+        Line::raw(format!(
+            "autonomy {}   collision monitor {} interventions ({} stops)   arm guard {}",
+            r.autonomy,
+            r.assist.monitor_interventions,
+            r.assist.monitor_stops,
+            r.assist.reach_interventions
         )),
     ];
     if let Some(e) = &r.ended_by {

@@ -7,6 +7,7 @@ use ratatui::style::Modifier;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Padding, Paragraph, Widget, Wrap};
 
+use crate::autonomy::Condition;
 use crate::robot::tasks::TaskId;
 use crate::tui::theme;
 
@@ -14,6 +15,8 @@ use crate::tui::theme;
 #[derive(Debug, Clone, Copy)]
 pub struct TaskPicker {
     pub selected: usize,
+    /// The shared autonomy the trial will run with.
+    pub autonomy: Condition,
 }
 
 impl Widget for TaskPicker {
@@ -53,10 +56,13 @@ impl Widget for TaskPicker {
         let block = Block::bordered()
             .border_style(theme::overlay_border())
             .padding(Padding::horizontal(1))
-            .title(Line::styled(" Live task: choose ", theme::title()))
+            .title(Line::styled(
+                format!(" Live task: choose · autonomy {} ", self.autonomy),
+                theme::title(),
+            ))
             .title_bottom(
                 Line::styled(
-                    " ↑/↓ choose · Enter start with the scripted pilot · Esc close ",
+                    " ↑/↓ choose · a autonomy · Enter start · Esc close ",
                     theme::dim(),
                 )
                 .right_aligned(),
