@@ -88,6 +88,8 @@ pub enum StopReason {
 pub enum SwitchSource {
     Chord,
     Operator,
+    /// Learned automatic mode switching (announced first; `autonomy::modeswitch`).
+    Auto,
 }
 
 /// One rate-limited command: these motions from `at_ms` until `until_ms`.
@@ -234,8 +236,29 @@ impl Controller {
     }
 
     fn switch(&mut self, now_ms: f64, by: SwitchSource, out: &mut Vec<ControlOutput>) {
+        let to = self.mode.next();
+        self.switch_to_inner(now_ms, to, by, out);
+    }
+
+    /// Switches to `to` (automatic mode switching); nothing when already there. Like any
+    /// switch it ends a running command slot.
+    pub fn switch_to(&mut self, now_ms: f64, to: Mode, by: SwitchSource) -> Vec<ControlOutput> {
+        let mut out = Vec::new();
+        if to != self.mode {
+            self.switch_to_inner(now_ms, to, by, &mut out);
+        }
+        out
+    }
+
+    fn switch_to_inner(
+        &mut self,
+        now_ms: f64,
+        to: Mode,
+        by: SwitchSource,
+        out: &mut Vec<ControlOutput>,
+    ) {
         let from = self.mode;
-        self.mode = from.next();
+        self.mode = to;
         self.stats.mode_switches += 1;
         if self.switch_pending_since_ms.is_none() {
             self.switch_pending_since_ms =
