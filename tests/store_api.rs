@@ -240,32 +240,32 @@ fn trials_need_a_session_in_progress() {
 }
 
 #[test]
-fn a_new_database_is_version_1_and_a_newer_one_is_refused() {
+fn a_new_database_is_the_current_version_and_a_newer_one_is_refused() {
     let (_d, path, s) = temp_store();
     drop(s);
-    assert_eq!(SCHEMA_VERSION, 1);
+    assert_eq!(SCHEMA_VERSION, 2);
     {
         let db = sled::open(&path).unwrap();
         let meta = db.open_tree("meta").unwrap();
         assert_eq!(
             meta.get("schema_version").unwrap().unwrap().as_ref(),
-            1u32.to_be_bytes()
+            2u32.to_be_bytes()
         );
-        meta.insert("schema_version", &2u32.to_be_bytes()).unwrap();
+        meta.insert("schema_version", &3u32.to_be_bytes()).unwrap();
         db.flush().unwrap();
     }
     let e = Store::open(&path).unwrap_err();
     assert!(matches!(
         e,
         StoreError::NewerSchema {
-            found: 2,
-            supported: 1,
+            found: 3,
+            supported: 2,
             ..
         }
     ));
     let msg = e.to_string();
     assert!(
-        msg.contains("database schema v2 is newer than this myoteleop (v1); upgrade myoteleop"),
+        msg.contains("database schema v3 is newer than this myoteleop (v2); upgrade myoteleop"),
         "{msg}"
     );
     assert!(msg.contains(&path.display().to_string()), "{msg}");

@@ -148,7 +148,7 @@ fn export_writes_the_four_files_with_all_committed_data() {
     let profile: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("profile.json")).unwrap()).unwrap();
     assert_eq!(profile["user"]["id"], "p01");
-    assert_eq!(profile["schema_version"], 1);
+    assert_eq!(profile["schema_version"], myoteleop::store::SCHEMA_VERSION);
     assert_eq!(profile["user"]["mvc_reference_uv"]["left"]["fist"], 123.5);
     assert_eq!(profile["days"][0]["phase"], "standardized");
     assert_eq!(profile["recalibrations"][0]["reason"], "impedance");

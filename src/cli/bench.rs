@@ -16,6 +16,24 @@ pub enum BenchCommand {
     Infer(InferArgs),
     /// Live decoder latency: a window's last sample to its robot command, both arms, one core.
     Decoder(DecoderArgs),
+    /// Mode-switch SVM (libsvm-rs, C = 1, γ = 10): fit on noisy 2-D points, one prediction's
+    /// latency, peak memory (compare with benches/modeswitch_sklearn.py).
+    Modeswitch(ModeswitchArgs),
+}
+
+/// Options of `bench modeswitch`.
+#[derive(Debug, Clone, Args)]
+pub struct ModeswitchArgs {
+    /// Training points.
+    #[arg(long, default_value_t = 20_000)]
+    pub points: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Write train.csv, test.csv and rust_test_labels.csv here (for the scikit-learn peer).
+    #[arg(long, value_name = "DIR")]
+    pub save_data: Option<std::path::PathBuf>,
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
 }
 
 /// Options of `bench decoder`.
@@ -99,6 +117,37 @@ pub fn run(c: &BenchCommand) -> anyhow::Result<()> {
                     println!("  median   {:.0} µs", r.median_us);
                     println!("  p99      {:.0} µs", r.p99_us);
                     println!("  max      {:.0} µs", r.max_us);
+                }
+            }
+        }
+        BenchCommand::Modeswitch(a) => {
+            let r =
+                crate::autonomy::modeswitch::bench::run(a.points, a.seed, a.save_data.as_deref())?;
+            match a.format {
+                OutputFormat::Json => println!("{}", serde_json::to_string(&r)?),
+                OutputFormat::Table => {
+                    println!(
+                        "mode-switch SVM (libsvm-rs RBF C-SVC, C = 1, γ = 10), {} noisy 2-D points, seed {}",
+                        r.points, r.seed
+                    );
+                    println!("  fit               {:.2} s", r.fit_s);
+                    println!("  support vectors   {}", r.support_vectors);
+                    println!(
+                        "  test accuracy     {:.2}% ({} points)",
+                        100.0 * r.test_accuracy,
+                        r.test_points
+                    );
+                    println!(
+                        "  predict (ours)    median {:.2} µs, p99 {:.2} µs",
+                        r.predict_median_us, r.predict_p99_us
+                    );
+                    println!(
+                        "  predict (libsvm)  median {:.2} µs",
+                        r.libsvm_predict_median_us
+                    );
+                    if let Some(m) = r.peak_rss_mb {
+                        println!("  peak RSS          {m:.0} MB");
+                    }
                 }
             }
         }

@@ -8,6 +8,7 @@ mod day;
 mod live;
 mod logging;
 mod model;
+mod modeswitch;
 mod motion_test;
 mod process;
 mod simulate;
@@ -78,6 +79,10 @@ pub enum Command {
     /// Lists a user's stored models; activates one (rollback).
     #[command(subcommand)]
     Model(model::ModelCommand),
+    /// Learned automatic mode switching (RBF SVM on distance and alignment to the goal):
+    /// Tables I–III on simulated demonstrations, train/eval on feature CSVs.
+    #[command(subcommand)]
+    Modeswitch(modeswitch::ModeswitchCommand),
     /// Benchmark the gesture CNN: training throughput or inference latency.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -168,6 +173,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Vocab(a)) => vocab::run(&a, paths),
         Some(Command::Train(a)) => train::run(&a, paths),
         Some(Command::Model(c)) => model::run(&c, paths),
+        Some(Command::Modeswitch(c)) => modeswitch::run(&c, paths),
         Some(Command::Bench(c)) => bench::run(&c),
     }
 }

@@ -33,6 +33,7 @@ pub(super) struct Inner {
     pub models: sled::Tree,
     pub motion_tests: sled::Tree,
     pub task_trials: sled::Tree,
+    pub demonstrations: sled::Tree,
     /// Serialises writes that read before they write (next ids, duplicate checks). Other
     /// processes are kept out by sled's file lock, so an in-process lock is enough.
     write_lock: Mutex<()>,
@@ -124,6 +125,7 @@ impl Store {
             models: open(tree::MODELS)?,
             motion_tests: open(tree::MOTION_TESTS)?,
             task_trials: open(tree::TASK_TRIALS)?,
+            demonstrations: open(tree::DEMONSTRATIONS)?,
             write_lock: Mutex::new(()),
             db,
             path,
@@ -319,6 +321,47 @@ mod tests {
                 "{name}: counters are kept"
             );
         }
+    }
+
+    #[test]
+    fn a_v1_database_is_migrated_to_v2_keeping_its_data_and_rerunning_is_harmless() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v1");
+        {
+            // a v1 database as v1 wrote it: its trees, counters, version 1, a user
+            let db = sled::open(&path).unwrap();
+            (schema::MIGRATIONS[0].apply)(&db).unwrap();
+            let meta = db.open_tree(tree::META).unwrap();
+            meta.insert(meta_key::SCHEMA_VERSION, &1u32.to_be_bytes())
+                .unwrap();
+            meta.insert(meta_key::NEXT_SESSION_ID, &9u64.to_be_bytes())
+                .unwrap();
+            db.open_tree(tree::USERS)
+                .unwrap()
+                .insert("p01", "x")
+                .unwrap();
+            assert!(!db.tree_names().iter().any(|n| n == b"demonstrations"));
+            db.flush().unwrap();
+        }
+        let s = Store::open(&path).unwrap();
+        assert_eq!(stored_version(&s.inner.db, &path).unwrap(), 2);
+        assert!(
+            s.inner
+                .db
+                .tree_names()
+                .iter()
+                .any(|n| n == b"demonstrations")
+        );
+        assert!(s.inner.meta.get(b"tree/demonstrations").unwrap().is_some());
+        assert_eq!(s.next_id(meta_key::NEXT_SESSION_ID).unwrap(), 9);
+        assert_eq!(
+            s.inner.users.get("p01").unwrap().as_deref(),
+            Some(&b"x"[..])
+        );
+        s.inner.demonstrations.insert("k", "v").unwrap();
+        // re-running the migration (a crash before the version was recorded) keeps records
+        (schema::MIGRATIONS[1].apply)(&s.inner.db).unwrap();
+        assert_eq!(s.inner.demonstrations.len(), 1);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //!
 //! One sled database (a folder, `myoteleop.db` in the data directory) holds users, study days,
 //! collection sessions with their trials and kept heatmap windows, recalibration events, donning
-//! checks, vocabulary decisions, trained models, Motion Test results and robot task trials; a later issue
+//! checks, vocabulary decisions, trained models, Motion Test results, robot task trials and teleoperation demonstrations (learned mode switching); a later issue
 //! adds questionnaires to a tree reserved for them now. Raw recordings (`.rhd`) stay outside, in
 //! the data directory's `recordings/`; sessions refer to them by relative path.
 //!
@@ -20,6 +20,7 @@
 //! The typed API is [`Store`]; [`export_user`] writes a user's data as CSV/JSON.
 
 mod db;
+mod demonstrations;
 pub mod error;
 pub mod export;
 mod models;
@@ -32,6 +33,7 @@ mod users;
 mod vocab;
 
 pub use db::{LOCK_RETRY_BUDGET, Store};
+pub use demonstrations::demonstration_key;
 pub use error::StoreError;
 pub use export::{ExportSummary, export_user};
 pub use models::{ModelMetrics, ModelRecord, Normalisation, NormalisationSource, TrainingScope};

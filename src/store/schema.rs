@@ -1,7 +1,7 @@
 //! The keyspace: which sled trees exist, how their keys are built, how values are encoded, and
 //! how a database is brought to the current schema version.
 //!
-//! # Trees (schema v1)
+//! # Trees (schema v2)
 //!
 //! `\0` is a literal zero byte; `BE` is big-endian (so byte order = numeric order); `date` is
 //! `YYYY-MM-DD` (ten ASCII bytes, years 0000–9999, so byte order = date order). User ids are
@@ -25,6 +25,7 @@
 //! | `models` | user `\0` arm (`left`/`right`) `\0` ModelId u64 BE | u32 BE n, postcard `ModelRecord` (n bytes: classes, normalisation, scope, day, metrics), then the safetensors weights |
 //! | `motion_tests` | user `\0` date `\0` seq u32 BE | postcard `MotionTestRecord` (per arm and gesture: selection / completion time, completed, real-time accuracy; totals; classifier, stability parameters, timeout) |
 //! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop) |
+//! | `demonstrations` *(v2)* | user `\0` task `\0` index u32 BE | postcard `Demonstration` (paper 000: end-effector and goal poses over time, the user's mode class) |
 //! | `questionnaires` *(reserved)* | user `\0` date `\0` seq u32 BE | SUS / NASA-TLX answers |
 //!
 //! Reserved trees are created empty at v1 (with their `meta` entry) so later issues add
@@ -53,6 +54,11 @@
 //! [`MIGRATIONS`] from the stored version up to [`SCHEMA_VERSION`], recording the new version
 //! after each; migrations are idempotent so a crash mid-way is safe to re-run. A stored version
 //! newer than [`SCHEMA_VERSION`] is refused.
+//!
+//! | from | to | what |
+//! | --- | --- | --- |
+//! | 0 | 1 | create the v1 trees and id counters |
+//! | 1 | 2 | create `demonstrations` (and its `meta` description); no record changes |
 
 use std::path::Path;
 
@@ -65,7 +71,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Tree names.
 pub mod tree {
@@ -83,6 +89,7 @@ pub mod tree {
     pub const MOTION_TESTS: &str = "motion_tests";
     pub const TASK_TRIALS: &str = "task_trials";
     pub const QUESTIONNAIRES: &str = "questionnaires";
+    pub const DEMONSTRATIONS: &str = "demonstrations";
 }
 
 /// Keys of the `meta` tree.
@@ -112,11 +119,21 @@ const fn spec(
     value: &'static str,
     reserved: bool,
 ) -> TreeSpec {
+    spec_since(name, key, value, reserved, 1)
+}
+
+const fn spec_since(
+    name: &'static str,
+    key: &'static str,
+    value: &'static str,
+    reserved: bool,
+    since: u32,
+) -> TreeSpec {
     TreeSpec {
         name,
         key,
         value,
-        since: 1,
+        since,
         reserved,
     }
 }
@@ -191,6 +208,13 @@ pub const TREES: &[TreeSpec] = &[
         "user \\0 YYYY-MM-DD \\0 seq u32be",
         "questionnaire answers",
         true,
+    ),
+    spec_since(
+        tree::DEMONSTRATIONS,
+        "user \\0 task \\0 index u32be",
+        "postcard Demonstration",
+        false,
+        2,
     ),
 ];
 
@@ -363,11 +387,18 @@ pub struct Migration {
 }
 
 /// Every migration, in order; v0 is the empty database.
-pub const MIGRATIONS: &[Migration] = &[Migration {
-    from: 0,
-    what: "create the v1 trees",
-    apply: migrate_v0_to_v1,
-}];
+pub const MIGRATIONS: &[Migration] = &[
+    Migration {
+        from: 0,
+        what: "create the v1 trees",
+        apply: migrate_v0_to_v1,
+    },
+    Migration {
+        from: 1,
+        what: "create the demonstrations tree",
+        apply: migrate_v1_to_v2,
+    },
+];
 
 fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
     let meta = db.open_tree(tree::META)?;
@@ -381,6 +412,19 @@ fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
         if meta.get(k)?.is_none() {
             meta.insert(k, &1u64.to_be_bytes())?;
         }
+    }
+    Ok(())
+}
+
+/// Creates the trees new in v2 (only `demonstrations`) with their descriptions. Idempotent:
+/// opening an existing tree keeps its records.
+fn migrate_v1_to_v2(db: &sled::Db) -> sled::Result<()> {
+    let meta = db.open_tree(tree::META)?;
+    for t in TREES.iter().filter(|t| t.since == 2) {
+        db.open_tree(t.name)?;
+        let mut k = meta_key::TREE_PREFIX.to_vec();
+        k.extend_from_slice(t.name.as_bytes());
+        meta.insert(k, tree_description(t).as_bytes())?;
     }
     Ok(())
 }

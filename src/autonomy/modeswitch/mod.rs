@@ -1,5 +1,26 @@
 //! Learned automatic mode switching (paper 000): demonstrations, features, RBF SVM.
+//!
+//! | file | holds |
+//! |---|---|
+//! | [`demo`] | the recorded demonstration (shared with live control and the store) |
+//! | [`features`] | x1 = distance to the goal (m), x2 = rotation angle to the goal (rad) |
+//! | [`svm`] | `ModeSwitchModel`: libsvm-rs RBF C-SVC (C = 1, γ = 10), fast predict, JSON |
+//! | [`auto`] | the online hysteresis: hold → announced pending switch → switch; refractory |
+//! | [`demonstrator`] | simulated demonstrators (two strategies, two grasps on the Stretch) |
+//! | [`tables`] | Tables I–III of the paper on a set of demonstrations |
+//! | [`csv`] | researchers' `distance,alignment,mode` files |
 
+pub mod auto;
+pub mod bench;
+pub mod csv;
 pub mod demo;
+pub mod demonstrator;
+pub mod features;
+pub mod svm;
+pub mod tables;
 
+pub use auto::{AutoSwitch, AutoSwitchEvent, AutoSwitchParams};
 pub use demo::{DemoSample, DemoSource, Demonstration, ModeClass};
+pub use features::{features, mode_class, sample_features};
+pub use svm::{ModeSwitchModel, ModelError, SvmParams};
+pub use tables::{Tables, evaluate};
