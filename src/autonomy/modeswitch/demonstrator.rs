@@ -122,8 +122,10 @@ pub fn ee_pose(q: &[f64; 6]) -> Isometry3<f64> {
         wrist_roll_rad: q[ROLL],
         ..JointState::default()
     };
-    let poses = kinematics::forward(&BasePose::new(q[BASE], 0.0, 0.0), &joints);
-    Isometry3::from_parts(poses.grasp_centre().into(), poses.gripper.rotation)
+    super::features::ee_pose(&kinematics::forward(
+        &BasePose::new(q[BASE], 0.0, 0.0),
+        &joints,
+    ))
 }
 
 #[derive(Debug, Clone, Copy)]

@@ -15,6 +15,28 @@ use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
 
 use super::demo::{DemoSample, ModeClass};
 use crate::control::Mode;
+use crate::robot::kinematics::LinkPoses;
+
+/// The end effector of paper 000 on the Stretch: the grasp centre, with the gripper frame's
+/// orientation (x along the fingers).
+pub fn ee_pose(poses: &LinkPoses) -> Isometry3<f64> {
+    Isometry3::from_parts(poses.grasp_centre().into(), poses.gripper.rotation)
+}
+
+/// A demonstration sample (for recording during live control: `poses` from
+/// `robot::kinematics::forward` of the robot's state, the current goal, the user's mode).
+pub fn demo_sample(t_s: f64, ee: &Isometry3<f64>, goal: &Isometry3<f64>, mode: Mode) -> DemoSample {
+    let p = ee.translation.vector;
+    let g = goal.translation.vector;
+    DemoSample {
+        t_s,
+        ee_position_m: [p.x, p.y, p.z],
+        ee_orientation_wxyz: wxyz(&ee.rotation),
+        goal_position_m: [g.x, g.y, g.z],
+        goal_orientation_wxyz: wxyz(&goal.rotation),
+        mode: mode_class(mode),
+    }
+}
 
 /// `[x1, x2]`: distance (m) and rotation angle (rad) from the end effector to the goal.
 pub fn features(ee: &Isometry3<f64>, goal: &Isometry3<f64>) -> [f64; 2] {
@@ -107,6 +129,19 @@ mod tests {
         // a zero quaternion does not give NaN
         let z = pose([0.0; 3], [0.0; 4]);
         assert!(features(&a, &z).iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn a_recorded_sample_gives_the_poses_features() {
+        use crate::robot::kinematics::{BasePose, JointState, forward};
+        let poses = forward(&BasePose::new(1.0, 2.0, 0.3), &JointState::default());
+        let ee = ee_pose(&poses);
+        assert!((ee.translation.vector - poses.grasp_centre()).norm() < 1e-12);
+        let goal = pose([1.5, 2.0, 0.8], [0.0, 0.0, 1.0, 0.0]);
+        let s = demo_sample(2.5, &ee, &goal, Mode::ArmGripper);
+        assert_eq!(s.mode, ModeClass::Translation);
+        let (a, b) = (sample_features(&s), features(&ee, &goal));
+        assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-9);
     }
 
     #[test]

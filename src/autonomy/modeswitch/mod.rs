@@ -21,6 +21,6 @@ pub mod tables;
 
 pub use auto::{AutoSwitch, AutoSwitchEvent, AutoSwitchParams};
 pub use demo::{DemoSample, DemoSource, Demonstration, ModeClass};
-pub use features::{features, mode_class, sample_features};
+pub use features::{demo_sample, ee_pose, features, mode_class, sample_features};
 pub use svm::{ModeSwitchModel, ModelError, SvmParams};
 pub use tables::{Tables, evaluate};
