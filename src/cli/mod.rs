@@ -7,6 +7,7 @@ mod collect;
 mod day;
 mod live;
 mod logging;
+mod map;
 mod model;
 mod motion_test;
 mod process;
@@ -81,6 +82,9 @@ pub enum Command {
     /// Benchmark the gesture CNN: training throughput or inference latency.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Build the home's occupancy map from the simulation, save it (ROS map_server format)
+    /// with the room goals, and print the grid and rooms.
+    Map(map::MapArgs),
 }
 
 /// Mains frequency: 60 Hz (Americas) or 50 Hz (most other countries).
@@ -169,6 +173,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Train(a)) => train::run(&a, paths),
         Some(Command::Model(c)) => model::run(&c, paths),
         Some(Command::Bench(c)) => bench::run(&c),
+        Some(Command::Map(a)) => map::run(&a, paths),
     }
 }
 
