@@ -25,7 +25,10 @@ fn kitchen_navigator() -> GatedNavigator {
 
 /// Runs the loop for up to `limit_s` of robot time; returns the robot, the time of arrival and
 /// the largest speed commanded.
-fn drive(user: BaseTwist, limit_s: f64) -> (SimRobot, Option<f64>, f64, GatedNavigator) {
+fn drive(
+    user: impl Fn(f64) -> BaseTwist,
+    limit_s: f64,
+) -> (SimRobot, Option<f64>, f64, GatedNavigator) {
     let mut robot = Task::new(TaskId::EnergyDrinkKitchen, 1).start().unwrap();
     let mut nav = kitchen_navigator();
     let mut arrived = None;
@@ -36,7 +39,7 @@ fn drive(user: BaseTwist, limit_s: f64) -> (SimRobot, Option<f64>, f64, GatedNav
         let out = nav.step(&GateInput {
             t_s: t,
             pose: s.base,
-            user,
+            user: user(t),
             wheel_limit_mps: base_speed_limit_mps(s.joints.lift_m, s.joints.arm_m),
         });
         assert_ne!(out.status, NavStatus::NoPath, "{:?}", out.error);
@@ -60,7 +63,7 @@ fn drive(user: BaseTwist, limit_s: f64) -> (SimRobot, Option<f64>, f64, GatedNav
 
 #[test]
 fn a_user_commanding_forward_reaches_the_kitchen_without_a_collision() {
-    let (robot, arrived, max_v, nav) = drive(BaseTwist::new(0.15, 0.0), 90.0);
+    let (robot, arrived, max_v, nav) = drive(|_| BaseTwist::new(0.15, 0.0), 90.0);
     let s = robot.state();
     let t = arrived.unwrap_or_else(|| panic!("not arrived; robot at {:?}", s.base));
     assert_eq!(s.collisions, 0, "collisions on the way");
@@ -83,8 +86,24 @@ fn a_user_commanding_forward_reaches_the_kitchen_without_a_collision() {
 }
 
 #[test]
+fn a_user_who_turns_away_and_resumes_forward_still_arrives() {
+    // Forward 3 s, then turning left alone for 2 s (override: the robot turns in place), then
+    // forward with a slight right turn for 2 s (modulate), then plain forward.
+    let user = |t: f64| match t {
+        t if t < 3.0 => BaseTwist::new(0.15, 0.0),
+        t if t < 5.0 => BaseTwist::new(0.0, 0.6),
+        t if t < 7.0 => BaseTwist::new(0.15, -0.2),
+        _ => BaseTwist::new(0.15, 0.0),
+    };
+    let (robot, arrived, _, _) = drive(user, 120.0);
+    let s = robot.state();
+    assert!(arrived.is_some(), "not arrived; robot at {:?}", s.base);
+    assert_eq!(s.collisions, 0);
+}
+
+#[test]
 fn a_resting_user_does_not_move_the_robot() {
-    let (robot, arrived, max_v, _) = drive(BaseTwist::ZERO, 10.0);
+    let (robot, arrived, max_v, _) = drive(|_| BaseTwist::ZERO, 10.0);
     let s = robot.state();
     assert!(arrived.is_none());
     assert_eq!(max_v, 0.0);
@@ -92,5 +111,36 @@ fn a_resting_user_does_not_move_the_robot() {
         (s.base.x_m - 4.3).abs() < 1e-9 && (s.base.y_m - 2.45).abs() < 1e-9,
         "{:?}",
         s.base
+    );
+}
+
+#[test]
+fn the_map_command_saves_nav2_files_and_lists_the_rooms() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("home");
+    let o = assert_cmd::Command::cargo_bin("myoteleop")
+        .unwrap()
+        .args([
+            "--db",
+            dir.path().join("db").to_str().unwrap(),
+            "map",
+            "--out",
+        ])
+        .arg(&out)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["width_cells"], 202);
+    assert_eq!(v["height_cells"], 102);
+    let rooms = v["rooms"].as_array().unwrap();
+    assert!(rooms.iter().all(|r| r["free"] == true));
+    assert!(rooms.iter().any(|r| r["name"] == "kitchen"));
+    let grid = OccupancyGrid::load_ros(&out.join("map.yaml")).unwrap();
+    assert_eq!(grid, OccupancyGrid::paper_home());
+    assert_eq!(
+        RoomGoals::load(&out.join("rooms.toml")).unwrap(),
+        RoomGoals::paper_home()
     );
 }
