@@ -98,8 +98,13 @@ impl OccupancyGrid {
         let blocks = |k: Kind| {
             matches!(
                 k,
-                Kind::Wall | Kind::Furniture | Kind::Wheelchair | Kind::User | Kind::Door
-            ) || k == Kind::Fixture
+                Kind::Wall
+                    | Kind::Furniture
+                    | Kind::Wheelchair
+                    | Kind::User
+                    | Kind::Door
+                    | Kind::Fixture
+            )
         };
         let half = resolution_m / 2.0 - 1e-4;
         let scene = sim.scene();
@@ -490,6 +495,11 @@ mod tests {
         let e = yaml_error(&GOOD.replace("free_thresh: 0.25", "free_thresh: 0.9"));
         assert!(
             e.contains("occupied_thresh") && e.contains("greater than free_thresh"),
+            "{e}"
+        );
+        let e = yaml_error(&format!("{GOOD}mode: raw\n"));
+        assert!(
+            e.contains("map.yaml:7") && e.contains("`mode`") && e.contains("raw"),
             "{e}"
         );
         let e = yaml_error(&GOOD.replace("image: map.pgm\n", ""));
