@@ -52,6 +52,9 @@ struct TemplateFile {
     stability: Option<Spanned<StabilityParams>>,
     #[serde(default)]
     mapping: Vec<Spanned<Binding>>,
+    /// Learned automatic mode switching in live trials (paper 000); off unless asked for.
+    #[serde(default)]
+    auto_mode_switching: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -79,6 +82,8 @@ pub struct ProfileTemplate {
     pub vocabulary: BTreeMap<Arm, Vec<Gesture>>,
     pub stability: StabilityParams,
     pub mapping: ModeMapping,
+    /// Live trials switch modes automatically by default (the clinician may still choose).
+    pub auto_mode_switching: bool,
 }
 
 impl ProfileTemplate {
@@ -210,6 +215,7 @@ impl ProfileTemplate {
             vocabulary,
             stability,
             mapping,
+            auto_mode_switching: f.auto_mode_switching,
         })
     }
 }

@@ -323,12 +323,52 @@ mod tests {
         }
     }
 
+    /// A user and a task trial as v2 encodes them, and as v1 did: v2 appended fields, so the
+    /// v1 bytes are the v2 bytes without their tail (1 byte for the user, 4 for the trial).
+    fn v1_and_v2_records() -> (
+        crate::store::User,
+        crate::store::TaskTrialRecord,
+        Vec<u8>,
+        Vec<u8>,
+    ) {
+        let t = crate::profile::ProfileTemplate::builtin("study-participant").unwrap();
+        let user = crate::store::User::from_template("p01", "P", &t, "2026-01-01T00:00:00Z".into())
+            .unwrap();
+        let trial = crate::store::TaskTrialRecord {
+            user: "p01".into(),
+            date: chrono::NaiveDate::from_ymd_opt(2026, 1, 2).unwrap(),
+            at_utc: "2026-01-02T10:00:00Z".into(),
+            task: "open-door".into(),
+            pilot: crate::store::Pilot::Scripted,
+            completed: true,
+            time_s: 8.0,
+            time_limit_s: 300.0,
+            mode_switches: 0,
+            switching_time_s: 0.0,
+            collisions: 0,
+            ended_by: None,
+            commands: Vec::new(),
+            mode_changes: Vec::new(),
+            stops: Vec::new(),
+            classifier: Default::default(),
+            stability: user.stability,
+            autonomy: crate::autonomy::Condition::Teleop,
+            assist: Default::default(),
+        };
+        let u2 = postcard::to_stdvec(&user).unwrap();
+        let t2 = postcard::to_stdvec(&trial).unwrap();
+        let u1 = u2[..u2.len() - 1].to_vec();
+        let t1 = t2[..t2.len() - 4].to_vec();
+        (user, trial, u1, t1)
+    }
+
     #[test]
     fn a_v1_database_is_migrated_to_v2_keeping_its_data_and_rerunning_is_harmless() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("v1");
+        let (user, trial, u1, t1) = v1_and_v2_records();
         {
-            // a v1 database as v1 wrote it: its trees, counters, version 1, a user
+            // a v1 database as v1 wrote it: its trees, counters, version 1, a user, a trial
             let db = sled::open(&path).unwrap();
             (schema::MIGRATIONS[0].apply)(&db).unwrap();
             let meta = db.open_tree(tree::META).unwrap();
@@ -338,7 +378,11 @@ mod tests {
                 .unwrap();
             db.open_tree(tree::USERS)
                 .unwrap()
-                .insert("p01", "x")
+                .insert("p01", u1)
+                .unwrap();
+            db.open_tree(tree::TASK_TRIALS)
+                .unwrap()
+                .insert("p01\0trial", t1)
                 .unwrap();
             assert!(!db.tree_names().iter().any(|n| n == b"demonstrations"));
             db.flush().unwrap();
@@ -354,14 +398,21 @@ mod tests {
         );
         assert!(s.inner.meta.get(b"tree/demonstrations").unwrap().is_some());
         assert_eq!(s.next_id(meta_key::NEXT_SESSION_ID).unwrap(), 9);
-        assert_eq!(
-            s.inner.users.get("p01").unwrap().as_deref(),
-            Some(&b"x"[..])
-        );
+        let read_back = |s: &Store| {
+            let u = s.inner.users.get("p01").unwrap().unwrap();
+            let t = s.inner.task_trials.get("p01\0trial").unwrap().unwrap();
+            (
+                postcard::from_bytes::<crate::store::User>(&u).unwrap(),
+                postcard::from_bytes::<crate::store::TaskTrialRecord>(&t).unwrap(),
+            )
+        };
+        // the old records read as v2 with the defaults every v1 record had
+        assert_eq!(read_back(&s), (user.clone(), trial.clone()));
         s.inner.demonstrations.insert("k", "v").unwrap();
         // re-running the migration (a crash before the version was recorded) keeps records
         (schema::MIGRATIONS[1].apply)(&s.inner.db).unwrap();
         assert_eq!(s.inner.demonstrations.len(), 1);
+        assert_eq!(read_back(&s), (user, trial));
     }
 
     #[test]

@@ -55,6 +55,9 @@ pub struct User {
     pub stability: StabilityParams,
     /// The model each arm decodes with.
     pub active_model: BTreeMap<Arm, ModelId>,
+    /// Live trials switch modes automatically unless the clinician chooses otherwise (from
+    /// the profile; schema v2).
+    pub auto_mode_switching: bool,
 }
 
 impl User {
@@ -77,6 +80,7 @@ impl User {
             mapping: t.mapping.clone(),
             stability: t.stability,
             active_model: BTreeMap::new(),
+            auto_mode_switching: t.auto_mode_switching,
         })
     }
 }

@@ -58,7 +58,7 @@
 //! | from | to | what |
 //! | --- | --- | --- |
 //! | 0 | 1 | create the v1 trees and id counters |
-//! | 1 | 2 | create `demonstrations` (and its `meta` description); no record changes |
+//! | 1 | 2 | create `demonstrations` (and its `meta` description); users gain `auto_mode_switching` (false), task trials `autonomy` (teleop) and `assist` (zero counts) |
 
 use std::path::Path;
 
@@ -395,7 +395,7 @@ pub const MIGRATIONS: &[Migration] = &[
     },
     Migration {
         from: 1,
-        what: "create the demonstrations tree",
+        what: "create the demonstrations tree; new user and task-trial fields",
         apply: migrate_v1_to_v2,
     },
 ];
@@ -416,8 +416,9 @@ fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
     Ok(())
 }
 
-/// Creates the trees new in v2 (only `demonstrations`) with their descriptions. Idempotent:
-/// opening an existing tree keeps its records.
+/// Creates the trees new in v2 (only `demonstrations`) with their descriptions, and gives
+/// users and task trials their new trailing fields (below). Idempotent: opening an existing
+/// tree keeps its records, and a record that already decodes as v2 is left alone.
 fn migrate_v1_to_v2(db: &sled::Db) -> sled::Result<()> {
     let meta = db.open_tree(tree::META)?;
     for t in TREES.iter().filter(|t| t.since == 2) {
@@ -425,6 +426,27 @@ fn migrate_v1_to_v2(db: &sled::Db) -> sled::Result<()> {
         let mut k = meta_key::TREE_PREFIX.to_vec();
         k.extend_from_slice(t.name.as_bytes());
         meta.insert(k, tree_description(t).as_bytes())?;
+    }
+    // users: `auto_mode_switching` = false (one zero byte)
+    append_fields::<super::records::User>(&db.open_tree(tree::USERS)?, &[0])?;
+    super::task_trials::migrate_task_trials_v1_to_v2(&db.open_tree(tree::TASK_TRIALS)?)
+}
+
+/// A record that gained fields at its end: postcard writes fields in order with no names, so
+/// an old record plus the new fields' encoding `tail` is the new record. Records that already
+/// decode exactly as `T` (migrated before a crash) are skipped.
+pub(super) fn append_fields<T: DeserializeOwned>(
+    tree: &sled::Tree,
+    tail: &[u8],
+) -> sled::Result<()> {
+    for kv in tree.iter() {
+        let (k, v) = kv?;
+        let current = postcard::take_from_bytes::<T>(&v).is_ok_and(|(_, rest)| rest.is_empty());
+        if !current {
+            let mut nv = v.to_vec();
+            nv.extend_from_slice(tail);
+            tree.insert(k, nv)?;
+        }
     }
     Ok(())
 }

@@ -114,18 +114,6 @@ impl Store {
 /// what every v1 trial ran with — migrates it. Idempotent: a record that already decodes as
 /// v2 is left alone.
 pub(super) fn migrate_task_trials_v1_to_v2(tree: &sled::Tree) -> sled::Result<()> {
-    let tail = postcard::to_stdvec(&(Condition::Teleop, AssistStats::default()))
-        .expect("encoding two plain values cannot fail");
-    for kv in tree.iter() {
-        let (k, v) = kv?;
-        if postcard::from_bytes::<TaskTrialRecord>(&v).is_ok_and(|_| {
-            postcard::take_from_bytes::<TaskTrialRecord>(&v).is_ok_and(|(_, rest)| rest.is_empty())
-        }) {
-            continue;
-        }
-        let mut nv = v.to_vec();
-        nv.extend_from_slice(&tail);
-        tree.insert(k, nv)?;
-    }
-    Ok(())
+    // (teleop = variant 0, three zero counters): four zero varints
+    super::schema::append_fields::<TaskTrialRecord>(tree, &[0, 0, 0, 0])
 }
