@@ -5,7 +5,13 @@
 use serde::{Deserialize, Serialize};
 
 use super::Condition;
+use std::sync::Arc;
+
 use super::align::{AlignParams, Aligner, DetectorParams, detect_in_head_view};
+use super::navigate::{
+    BaseTwist, GateInput, GateParams, GatedNavigator, NavStatus, Planner, RegulatedPurePursuit,
+    RoomGoals,
+};
 use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict, Zone};
 use crate::control::MotionSpeeds;
 use crate::robot::{Dof, JointCommand, ObjectId, Robot};
@@ -68,12 +74,50 @@ impl AlignState {
     }
 }
 
+/// Room navigation's state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NavState {
+    Idle,
+    /// Following the planned path while the user commands forward.
+    Following {
+        room: String,
+        remaining_m: f64,
+        /// The path ahead, world (x, y) m, for the map.
+        path: Vec<(f64, f64)>,
+    },
+    /// There; the base is the user's again.
+    Arrived { room: String },
+    /// No path (planner error) or not available; the user's commands pass unchanged.
+    NoPath { room: String, reason: String },
+}
+
+impl NavState {
+    pub fn describe(&self) -> String {
+        match self {
+            NavState::Idle => "no room goal".into(),
+            NavState::Following {
+                room, remaining_m, ..
+            } => format!("to {room}: {remaining_m:.1} m (forward advances)"),
+            NavState::Arrived { room } => format!("arrived: {room}"),
+            NavState::NoPath { room, reason } => format!("{room}: {reason}"),
+        }
+    }
+}
+
+/// The home's map for room navigation: the planner over its inflated grid, and the room goals.
+#[derive(Clone)]
+pub struct NavMap {
+    pub planner: Arc<Planner>,
+    pub rooms: RoomGoals,
+}
+
 /// The assistance's state for a screen.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssistView {
     pub condition: Condition,
     pub monitor: Option<Verdict>,
     pub align: AlignState,
+    pub nav: NavState,
 }
 
 /// One session's shared autonomy.
@@ -84,6 +128,9 @@ pub struct SharedAutonomy {
     align_state: AlignState,
     align_queries: u64,
     seed: u64,
+    nav_map: Option<NavMap>,
+    navigator: Option<(String, GatedNavigator)>,
+    nav_state: NavState,
     monitor: CollisionMonitor,
     reach: ReachGuard,
     reach_limiting: bool,
@@ -109,6 +156,9 @@ impl SharedAutonomy {
             align_state: AlignState::Idle,
             align_queries: 0,
             seed,
+            nav_map: None,
+            navigator: None,
+            nav_state: NavState::Idle,
             monitor: CollisionMonitor::new(monitor),
             reach: ReachGuard::new(ReachConfig::default()),
             reach_limiting: false,
@@ -133,7 +183,109 @@ impl SharedAutonomy {
             condition: self.condition,
             monitor: self.last_verdict,
             align: self.align_state.clone(),
+            nav: self.nav_state.clone(),
         }
+    }
+
+    /// Gives room navigation its map (conditions with `room`).
+    pub fn with_navigation(mut self, map: NavMap) -> Self {
+        self.nav_map = Some(map);
+        self
+    }
+
+    pub fn nav_state(&self) -> &NavState {
+        &self.nav_state
+    }
+
+    /// The room goals navigation knows (none without a map).
+    pub fn rooms(&self) -> Option<&RoomGoals> {
+        self.nav_map.as_ref().map(|m| &m.rooms)
+    }
+
+    /// The user names a room: a path is planned there, and the base follows it while the user
+    /// commands forward.
+    pub fn request_room(&mut self, room: &str, robot: &dyn Robot) -> &NavState {
+        self.navigator = None;
+        let room = room.trim().to_string();
+        let refuse = |reason: String| NavState::NoPath {
+            room: room.clone(),
+            reason,
+        };
+        self.nav_state = match (&self.nav_map, self.condition.navigates()) {
+            (_, false) => refuse(format!(
+                "room navigation is off in this trial ({})",
+                self.condition
+            )),
+            (None, true) => refuse("no map of the home".into()),
+            (Some(m), true) => match m.rooms.get(&room) {
+                None => refuse(format!("unknown room; rooms: {}", m.rooms.names())),
+                Some(goal) => {
+                    let nav = GatedNavigator::new(
+                        m.planner.clone(),
+                        RegulatedPurePursuit::default(),
+                        GateParams::default(),
+                        goal.pose(),
+                    );
+                    let st = robot.state();
+                    self.navigator = Some((room.clone(), nav));
+                    NavState::Following {
+                        room: room.clone(),
+                        remaining_m: (goal.x_m - st.base.x_m).hypot(goal.y_m - st.base.y_m),
+                        path: Vec::new(),
+                    }
+                }
+            },
+        };
+        tracing::info!(state = %self.nav_state.describe(), "room request");
+        &self.nav_state
+    }
+
+    pub fn cancel_room(&mut self) {
+        self.navigator = None;
+        self.nav_state = NavState::Idle;
+    }
+
+    /// The user's base command through the navigation gate (when a room goal is active).
+    fn navigate(&mut self, t_s: f64, state: &crate::robot::RobotState, cmd: JointCommand) -> JointCommand {
+        let Some((room, nav)) = self.navigator.as_mut() else {
+            return cmd;
+        };
+        let out = nav.step(&GateInput {
+            t_s,
+            pose: state.base,
+            user: BaseTwist::new(
+                cmd.get(Dof::BaseLinear).unwrap_or(0.0),
+                cmd.get(Dof::BaseAngular).unwrap_or(0.0),
+            ),
+            wheel_limit_mps: crate::robot::base_speed_limit_mps(
+                state.joints.lift_m,
+                state.joints.arm_m,
+            ),
+        });
+        self.nav_state = match out.status {
+            NavStatus::Following => NavState::Following {
+                room: room.clone(),
+                remaining_m: out.remaining_m,
+                path: nav
+                    .path()
+                    .map(|p| p.points.iter().map(|q| (q[0], q[1])).collect())
+                    .unwrap_or_default(),
+            },
+            NavStatus::Arrived => NavState::Arrived { room: room.clone() },
+            NavStatus::NoPath => NavState::NoPath {
+                room: room.clone(),
+                reason: out
+                    .error
+                    .as_ref()
+                    .map_or("no path".to_string(), |e| e.to_string()),
+            },
+        };
+        if out.status == NavStatus::Arrived {
+            self.navigator = None;
+            return cmd;
+        }
+        cmd.with(Dof::BaseLinear, out.twist.v_mps)
+            .with(Dof::BaseAngular, out.twist.w_radps)
     }
 
     pub fn align_state(&self) -> &AlignState {
@@ -247,6 +399,7 @@ impl SharedAutonomy {
             }
             (None, u) => *u?,
         };
+        cmd = self.navigate(t_s, &state, cmd);
         let v = cmd.get(Dof::BaseLinear).unwrap_or(0.0);
         let w = cmd.get(Dof::BaseAngular).unwrap_or(0.0);
         let verdict = self.monitor.limit(t_s, &state.base, v, w);

@@ -147,6 +147,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             time_limit_s: a.time_limit_s,
             speeds: MotionSpeeds::default(),
             autonomy: a.autonomy,
+            maps_dir: Some(crate::autonomy::navigate::home_map_dir(&paths.data_dir)),
             snapshot_hz: 0.0,
             cameras: None,
         },

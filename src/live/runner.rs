@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use chrono::NaiveDate;
 
 use crate::autonomy::collision::MonitorConfig;
+use crate::autonomy::assist::NavMap;
 use crate::autonomy::{Condition, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
@@ -26,7 +27,7 @@ use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{ModeChangeLog, Pilot, StopLog, Store, TaskTrialRecord, User};
-use crate::study::task_pilot::AlignRequest;
+use crate::study::task_pilot::AssistRequest;
 use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
 use crate::worker::Worker;
 
@@ -58,6 +59,9 @@ pub struct LiveSetup {
     pub speeds: MotionSpeeds,
     /// The shared autonomy of this trial (the collision monitor is always on).
     pub autonomy: Condition,
+    /// Where the home's map and room goals are kept (`<data dir>/maps/paper-home`, built
+    /// and saved on first use); `None`: built in memory from the simulation.
+    pub maps_dir: Option<std::path::PathBuf>,
     /// Snapshots per second of session time for a screen (0: none).
     pub snapshot_hz: f64,
     /// Render the head and wrist cameras into snapshots, at this size (cells).
@@ -72,6 +76,10 @@ pub enum LiveCommand {
     Align(String),
     /// Stop aligning.
     CancelAlign,
+    /// The user names a room to navigate to.
+    Room(String),
+    /// Stop navigating.
+    CancelRoom,
     /// End the trial now (not completed) and store it.
     EndTrial,
 }
@@ -141,6 +149,8 @@ impl LiveRunner {
 
 struct Prepared {
     setup: LiveSetup,
+    /// Room navigation's map (conditions with `room`).
+    nav_map: Option<NavMap>,
     user: User,
     /// Moved into the decoder thread when the session starts.
     decoder: Option<Decoder>,
@@ -176,7 +186,27 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
     )?;
     let controller = Controller::new(user.mapping.clone(), &user.stability, &user.vocabulary, 0.0)?;
     let robot = setup.task.start()?;
+    let nav_map = if setup.autonomy.navigates() {
+        let (grid, rooms) = match &setup.maps_dir {
+            Some(dir) => {
+                let m = crate::autonomy::navigate::load_or_build(dir)
+                    .map_err(|e| LiveError::Precondition(format!("room navigation: {e}")))?;
+                (m.grid, m.rooms)
+            }
+            None => (
+                crate::autonomy::navigate::OccupancyGrid::paper_home(),
+                crate::autonomy::navigate::RoomGoals::paper_home(),
+            ),
+        };
+        Some(NavMap {
+            planner: Arc::new(crate::autonomy::navigate::planner_for(&grid)),
+            rooms,
+        })
+    } else {
+        None
+    };
     Ok(Prepared {
+        nav_map,
         setup,
         user,
         decoder: Some(decoder),
@@ -342,12 +372,14 @@ fn run_inner(
         if lockstep {
             pilot = pilot.with_motor_lead(fs, LOCKSTEP_MOTOR_LEAD_S);
         }
-        let tp = TaskPilot::new(pilot, &p.setup.task, &p.robot);
+        let mut tp = TaskPilot::new(pilot, &p.setup.task, &p.robot);
         if p.setup.autonomy.aligns() {
-            tp.with_alignment()
-        } else {
-            tp
+            tp = tp.with_alignment();
         }
+        if let (true, Some(m)) = (p.setup.autonomy.navigates(), &p.nav_map) {
+            tp = tp.with_room_navigation(&m.rooms);
+        }
+        tp
     });
     let mut trial = TaskTrialRecord {
         user: p.user.id.clone(),
@@ -378,7 +410,11 @@ fn run_inner(
         push_creep_mps: task_id.pushes_with_base().then_some(PUSH_CREEP_MPS),
         ..MonitorConfig::default()
     };
-    let mut assist = SharedAutonomy::new(p.setup.autonomy, monitor, p.setup.speeds, p.setup.task.setup.seed);
+    let mut assist =
+        SharedAutonomy::new(p.setup.autonomy, monitor, p.setup.speeds, p.setup.task.setup.seed);
+    if let Some(m) = p.nav_map.take() {
+        assist = assist.with_navigation(m);
+    }
     // the user's latest command, valid until its slot ends
     let mut user_cmd: Option<JointCommand> = None;
     let mut seen_collisions = 0;
@@ -424,6 +460,10 @@ fn run_inner(
                     assist.request_align(&q, &p.robot);
                 }
                 LiveCommand::CancelAlign => assist.cancel_align(),
+                LiveCommand::Room(r) => {
+                    assist.request_room(&r, &p.robot);
+                }
+                LiveCommand::CancelRoom => assist.cancel_room(),
             }
         }
         if end_now {
@@ -485,12 +525,16 @@ fn run_inner(
                 p.controller.mode(),
                 p.controller.mapping(),
                 assist.align_state(),
+                assist.nav_state(),
             );
             match tp.take_request() {
-                Some(AlignRequest::Name(q)) => {
+                Some(AssistRequest::Align(q)) => {
                     assist.request_align(&q, &p.robot);
                 }
-                Some(AlignRequest::Cancel) => assist.cancel_align(),
+                Some(AssistRequest::CancelAlign) => assist.cancel_align(),
+                Some(AssistRequest::Room(r)) => {
+                    assist.request_room(&r, &p.robot);
+                }
                 None => {}
             }
         }

@@ -10,7 +10,8 @@
 //! command slot already moves the arm 8 mm. A subgoal is done when the plan says it is reached
 //! or when nothing is left outside the pilot's tolerances for half a second.
 
-use crate::autonomy::assist::AlignState;
+use crate::autonomy::assist::{AlignState, NavState};
+use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
 use crate::robot::tasks::{Subgoal, Task};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
@@ -78,13 +79,36 @@ pub fn object_queries(id: ObjectId) -> [&'static str; 2] {
 const ALIGN_DRIVE_TOL_M: f64 = 0.06;
 const ALIGN_DRIVE_TOL_RAD: f64 = 0.12;
 
-/// What the pilot says to the alignment.
+/// What the pilot says to the shared autonomy (voice commands in the paper).
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub enum AlignRequest {
+pub enum AssistRequest {
     /// "Align to …".
-    Name(String),
+    Align(String),
     /// "Stop aligning."
-    Cancel,
+    CancelAlign,
+    /// "Go to the …" (a room goal).
+    Room(String),
+}
+
+/// A run of drives the pilot hands to room navigation: subgoals `first..=last`, to `room`.
+#[derive(Debug, Clone, PartialEq)]
+struct RoomRun {
+    first: usize,
+    last: usize,
+    room: String,
+}
+
+/// Drives longer than this (m, summed over the run's legs) go to room navigation.
+const ROOM_RUN_MIN_M: f64 = 2.0;
+/// The room goal must be this close (m) to the run's last target.
+const ROOM_GOAL_NEAR_M: f64 = 1.0;
+
+/// Where the pilot is with room navigation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RoomUse {
+    Idle,
+    Waiting,
+    Following,
 }
 
 /// Where the pilot is with alignment for the current subgoal.
@@ -111,7 +135,9 @@ pub struct TaskPilot {
     aligns: bool,
     align: AlignUse,
     /// A query for the runner to pass to the alignment, taken by [`TaskPilot::take_request`].
-    request: Option<AlignRequest>,
+    request: Option<AssistRequest>,
+    room_runs: Vec<RoomRun>,
+    room: RoomUse,
 }
 
 impl TaskPilot {
@@ -124,6 +150,102 @@ impl TaskPilot {
             aligns: false,
             align: AlignUse::None,
             request: None,
+            room_runs: Vec::new(),
+            room: RoomUse::Idle,
+        }
+    }
+
+    /// The user will name a room where the plan drives far, hold forward while the robot
+    /// follows the path, and take over at the room goal.
+    pub fn with_room_navigation(mut self, rooms: &RoomGoals) -> TaskPilot {
+        let mut i = 0;
+        while i < self.plan.len() {
+            let Subgoal::DriveTo(_) = self.plan[i] else {
+                i += 1;
+                continue;
+            };
+            let mut j = i;
+            while matches!(self.plan.get(j + 1), Some(Subgoal::DriveTo(_))) {
+                j += 1;
+            }
+            let targets: Vec<(f64, f64)> = self.plan[i..=j]
+                .iter()
+                .filter_map(|g| match g {
+                    Subgoal::DriveTo(b) => Some((b.x_m, b.y_m)),
+                    _ => None,
+                })
+                .collect();
+            let length: f64 = targets
+                .windows(2)
+                .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+                .sum();
+            let (lx, ly) = targets[targets.len() - 1];
+            let nearest = rooms
+                .rooms
+                .iter()
+                .map(|r| ((r.x_m - lx).hypot(r.y_m - ly), r))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            if let Some((d, r)) = nearest
+                && length >= ROOM_RUN_MIN_M
+                && d <= ROOM_GOAL_NEAR_M
+            {
+                self.room_runs.push(RoomRun {
+                    first: i,
+                    last: j,
+                    room: r.name.clone(),
+                });
+            }
+            i = j + 1;
+        }
+        self
+    }
+
+    /// Hands a long drive to room navigation: names the room at its first drive, holds
+    /// forward while the robot follows the path, and continues the plan from the run's last
+    /// drive once there (or by hand when there is no path). The goals to pursue, if any.
+    fn follow_room(&mut self, nav: &NavState, sim: &SimRobot) -> Option<Vec<AxisGoal>> {
+        let run = self
+            .room_runs
+            .iter()
+            .find(|r| (r.first..=r.last).contains(&self.done))?
+            .clone();
+        match (self.room, nav) {
+            (RoomUse::Idle, _) if self.done == run.first => {
+                self.request = Some(AssistRequest::Room(run.room.clone()));
+                self.room = RoomUse::Waiting;
+                Some(Vec::new())
+            }
+            (RoomUse::Waiting | RoomUse::Following, NavState::Following { remaining_m, .. }) => {
+                self.room = RoomUse::Following;
+                Some(vec![AxisGoal {
+                    axis: Dof::BaseLinear,
+                    error: remaining_m.max(1.0),
+                    tolerance: pilot_tolerance(Dof::BaseLinear),
+                    rate: 0.0,
+                }])
+            }
+            (RoomUse::Waiting, NavState::Idle) => Some(Vec::new()),
+            (RoomUse::Waiting | RoomUse::Following, NavState::Arrived { .. }) => {
+                // on by hand from the run's drive target nearest to where the robot is (the
+                // later one on a tie): the room goal is near the run's end, not on it
+                let b = sim.state().base;
+                self.done = (run.first..=run.last)
+                    .filter_map(|i| match &self.plan[i] {
+                        Subgoal::DriveTo(t) => Some((i, (t.x_m - b.x_m).hypot(t.y_m - b.y_m))),
+                        _ => None,
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+                    .map_or(run.last, |(i, _)| i);
+                self.room = RoomUse::Idle;
+                self.room_runs.retain(|r| r != &run);
+                None
+            }
+            _ => {
+                // no path, or refused: drive by hand
+                self.room = RoomUse::Idle;
+                self.room_runs.retain(|r| r != &run);
+                None
+            }
         }
     }
 
@@ -167,7 +289,7 @@ impl TaskPilot {
     }
 
     /// The object query the user says now, if any (once).
-    pub fn take_request(&mut self) -> Option<AlignRequest> {
+    pub fn take_request(&mut self) -> Option<AssistRequest> {
         self.request.take()
     }
 
@@ -181,7 +303,7 @@ impl TaskPilot {
         match self.align {
             AlignUse::None | AlignUse::Finished => false,
             AlignUse::Ask(q) => {
-                self.request = Some(AlignRequest::Name(object_queries(id)[q].to_string()));
+                self.request = Some(AssistRequest::Align(object_queries(id)[q].to_string()));
                 self.align = AlignUse::Waiting(q);
                 true
             }
@@ -199,7 +321,7 @@ impl TaskPilot {
                         true
                     } else {
                         self.align = AlignUse::Finished;
-                        self.request = Some(AlignRequest::Cancel);
+                        self.request = Some(AssistRequest::CancelAlign);
                         false
                     }
                 }
@@ -230,7 +352,12 @@ impl TaskPilot {
         mode: Mode,
         mapping: &ModeMapping,
         align: &AlignState,
+        nav: &NavState,
     ) {
+        if let Some(goals) = self.follow_room(nav, sim) {
+            self.pilot.update(now_s, live, mode, mapping, &goals);
+            return;
+        }
         let waiting = self.follow_alignment(align);
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),

@@ -214,6 +214,11 @@ impl LiveScreen {
                 time_limit_s: TIME_LIMIT_S,
                 speeds: MotionSpeeds::default(),
                 autonomy: self.autonomy,
+                // the map lives beside the database (none in tests: built in memory)
+                maps_dir: ctx.setup.db.as_ref().map(|db| {
+                    let dir = db.parent().unwrap_or(std::path::Path::new("."));
+                    crate::autonomy::navigate::home_map_dir(dir)
+                }),
                 snapshot_hz: SNAPSHOT_HZ,
                 cameras: Some(CAMERA_PX),
             },
