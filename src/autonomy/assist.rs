@@ -8,11 +8,11 @@ use super::Condition;
 use std::sync::Arc;
 
 use super::align::{AlignParams, Aligner, DetectorParams, detect_in_head_view};
+use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict, Zone};
 use super::navigate::{
     BaseTwist, GateInput, GateParams, GatedNavigator, NavStatus, Planner, RegulatedPurePursuit,
     RoomGoals,
 };
-use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict, Zone};
 use crate::control::MotionSpeeds;
 use crate::robot::{Dof, JointCommand, ObjectId, Robot};
 
@@ -64,7 +64,12 @@ impl AlignState {
     pub fn describe(&self) -> String {
         match self {
             AlignState::Idle => "no target".into(),
-            AlignState::Aligning { query, label, alpha, .. } => {
+            AlignState::Aligning {
+                query,
+                label,
+                alpha,
+                ..
+            } => {
                 format!("aligning to '{label}' (asked '{query}'), α {alpha:.2}")
             }
             AlignState::Aligned { label, .. } => format!("aligned to '{label}'"),
@@ -86,9 +91,14 @@ pub enum NavState {
         path: Vec<(f64, f64)>,
     },
     /// There; the base is the user's again.
-    Arrived { room: String },
+    Arrived {
+        room: String,
+    },
     /// No path (planner error) or not available; the user's commands pass unchanged.
-    NoPath { room: String, reason: String },
+    NoPath {
+        room: String,
+        reason: String,
+    },
 }
 
 impl NavState {
@@ -111,6 +121,15 @@ pub struct NavMap {
     pub rooms: RoomGoals,
 }
 
+/// Automatic mode switching's state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoModeView {
+    /// The SVM's class now (`None`: no goal known, nothing predicted).
+    pub predicted: Option<super::modeswitch::ModeClass>,
+    /// Announced: a switch to this class at this session time (ms).
+    pub pending: Option<(super::modeswitch::ModeClass, f64)>,
+}
+
 /// The assistance's state for a screen.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AssistView {
@@ -118,6 +137,8 @@ pub struct AssistView {
     pub monitor: Option<Verdict>,
     pub align: AlignState,
     pub nav: NavState,
+    /// With automatic mode switching on.
+    pub auto_mode: Option<AutoModeView>,
 }
 
 /// One session's shared autonomy.
@@ -131,6 +152,7 @@ pub struct SharedAutonomy {
     nav_map: Option<NavMap>,
     navigator: Option<(String, GatedNavigator)>,
     nav_state: NavState,
+    auto_mode: Option<AutoModeView>,
     monitor: CollisionMonitor,
     reach: ReachGuard,
     reach_limiting: bool,
@@ -159,6 +181,7 @@ impl SharedAutonomy {
             nav_map: None,
             navigator: None,
             nav_state: NavState::Idle,
+            auto_mode: None,
             monitor: CollisionMonitor::new(monitor),
             reach: ReachGuard::new(ReachConfig::default()),
             reach_limiting: false,
@@ -184,7 +207,14 @@ impl SharedAutonomy {
             monitor: self.last_verdict,
             align: self.align_state.clone(),
             nav: self.nav_state.clone(),
+            auto_mode: self.auto_mode,
         }
+    }
+
+    /// Automatic mode switching's latest state (the runner owns the switcher: switching is
+    /// the controller's business).
+    pub fn set_auto_mode(&mut self, v: AutoModeView) {
+        self.auto_mode = Some(v);
     }
 
     /// Gives room navigation its map (conditions with `room`).
@@ -246,7 +276,12 @@ impl SharedAutonomy {
     }
 
     /// The user's base command through the navigation gate (when a room goal is active).
-    fn navigate(&mut self, t_s: f64, state: &crate::robot::RobotState, cmd: JointCommand) -> JointCommand {
+    fn navigate(
+        &mut self,
+        t_s: f64,
+        state: &crate::robot::RobotState,
+        cmd: JointCommand,
+    ) -> JointCommand {
         let Some((room, nav)) = self.navigator.as_mut() else {
             return cmd;
         };
@@ -305,7 +340,10 @@ impl SharedAutonomy {
             return &self.align_state;
         }
         self.align_queries += 1;
-        let seed = self.seed.wrapping_mul(1_000_003).wrapping_add(self.align_queries);
+        let seed = self
+            .seed
+            .wrapping_mul(1_000_003)
+            .wrapping_add(self.align_queries);
         let found = detect_in_head_view(
             robot,
             &query,

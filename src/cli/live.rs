@@ -83,6 +83,8 @@ struct TrialSummary<'a> {
     completed: bool,
     time_s: f64,
     mode_switches: u32,
+    /// Of those, made by automatic mode switching.
+    auto_mode_switches: usize,
     switching_time_s: f64,
     collisions: u32,
     /// Episodes in which the LiDAR collision monitor slowed or stopped the base.
@@ -167,12 +169,18 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     }
     runner.join();
     let r = outcome.context("the live session stopped")?;
+    let auto = r
+        .mode_changes
+        .iter()
+        .filter(|c| c.by == crate::control::SwitchSource::Auto)
+        .count();
     let summary = TrialSummary {
         task: &r.task,
         autonomy: r.autonomy,
         completed: r.completed,
         time_s: r.time_s,
         mode_switches: r.mode_switches,
+        auto_mode_switches: auto,
         switching_time_s: r.switching_time_s,
         collisions: r.collisions,
         monitor_interventions: r.assist.monitor_interventions,
@@ -183,7 +191,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     match a.format {
         OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
         OutputFormat::Table => println!(
-            "{} ({}): {} in {:.1} s, {} mode switches ({:.1} s switching), {} collisions, \
+            "{} ({}): {} in {:.1} s, {} mode switches ({} automatic, {:.1} s switching), {} collisions, \
              collision monitor {} interventions ({} stops), {} commands{}",
             r.task,
             r.autonomy,
@@ -194,6 +202,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             },
             r.time_s,
             r.mode_switches,
+            auto,
             r.switching_time_s,
             r.collisions,
             r.assist.monitor_interventions,

@@ -9,12 +9,16 @@ use std::time::{Duration, Instant};
 
 use chrono::NaiveDate;
 
+use crate::autonomy::assist::{AutoModeView, NavMap};
 use crate::autonomy::collision::MonitorConfig;
-use crate::autonomy::assist::NavMap;
+use crate::autonomy::modeswitch::{
+    DemoSource, Demonstration, OnlineSwitcher, demo_sample, ee_pose,
+};
 use crate::autonomy::{Condition, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
     ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
+    SwitchSource,
 };
 use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
@@ -149,6 +153,8 @@ impl LiveRunner {
 
 struct Prepared {
     setup: LiveSetup,
+    /// Automatic mode switching (condition `auto-mode`).
+    switcher: Option<OnlineSwitcher>,
     /// Room navigation's map (conditions with `room`).
     nav_map: Option<NavMap>,
     user: User,
@@ -205,7 +211,22 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
     } else {
         None
     };
+    let switcher = if setup.autonomy.switches_modes() {
+        let own: Vec<Demonstration> = setup
+            .store
+            .demonstrations(&user.id, None)?
+            .into_iter()
+            .filter(|d| d.source == DemoSource::Live)
+            .collect();
+        let s = OnlineSwitcher::train(&own, setup.task.setup.seed)
+            .map_err(|e| LiveError::Precondition(format!("automatic mode switching: {e}")))?;
+        tracing::info!(model = %s.source(), "automatic mode switching");
+        Some(s)
+    } else {
+        None
+    };
     Ok(Prepared {
+        switcher,
         nav_map,
         setup,
         user,
@@ -410,14 +431,20 @@ fn run_inner(
         push_creep_mps: task_id.pushes_with_base().then_some(PUSH_CREEP_MPS),
         ..MonitorConfig::default()
     };
-    let mut assist =
-        SharedAutonomy::new(p.setup.autonomy, monitor, p.setup.speeds, p.setup.task.setup.seed);
+    let mut assist = SharedAutonomy::new(
+        p.setup.autonomy,
+        monitor,
+        p.setup.speeds,
+        p.setup.task.setup.seed,
+    );
     if let Some(m) = p.nav_map.take() {
         assist = assist.with_navigation(m);
     }
     // the user's latest command, valid until its slot ends
     let mut user_cmd: Option<JointCommand> = None;
     let mut seen_collisions = 0;
+    let mut demo = Vec::new();
+    let mut next_demo_ms = 0.0;
     let origin = p.setup.clock.now();
     let clock_ms = |c: &Arc<dyn Clock>| (c.now().saturating_sub(origin)).as_secs_f64() * 1000.0;
     let snapshot_period_ms = (p.setup.snapshot_hz > 0.0).then(|| 1000.0 / p.setup.snapshot_hz);
@@ -474,6 +501,36 @@ fn run_inner(
             outs.extend(p.controller.on_decision(now_ms, &s.decisions));
             last_decision_ms = now_ms;
         }
+        // the goal the user works towards: the plan's next reach (the pilot knows it)
+        let goal = pilot.as_ref().and_then(|tp| tp.goal_pose(&p.robot));
+        let ee = ee_pose(p.robot.link_poses());
+        if let Some(sw) = p.switcher.as_mut() {
+            let view = match &goal {
+                Some(g) => {
+                    let st = sw.update(now_ms, &ee, g, p.controller.mode());
+                    if let Some(m) = st.switch_to {
+                        outs.extend(p.controller.switch_to(now_ms, m, SwitchSource::Auto));
+                    }
+                    AutoModeView {
+                        predicted: Some(st.predicted),
+                        pending: st.pending,
+                    }
+                }
+                None => AutoModeView {
+                    predicted: None,
+                    pending: None,
+                },
+            };
+            assist.set_auto_mode(view);
+        }
+        // teleoperation demonstrations for the user's own mode-switching model (10 Hz)
+        if let Some(g) = &goal
+            && p.switcher.is_none()
+            && now_ms >= next_demo_ms
+        {
+            next_demo_ms = now_ms + 100.0;
+            demo.push(demo_sample(now_ms / 1000.0, &ee, g, p.controller.mode()));
+        }
         for o in &outs {
             match o {
                 ControlOutput::Command(slot) => {
@@ -526,6 +583,7 @@ fn run_inner(
                 p.controller.mapping(),
                 assist.align_state(),
                 assist.nav_state(),
+                assist.view().auto_mode.is_some_and(|a| a.pending.is_some()),
             );
             match tp.take_request() {
                 Some(AssistRequest::Align(q)) => {
@@ -602,6 +660,24 @@ fn run_inner(
     trial.ended_by = ended_by;
     // stored before the threads are joined: a hung device must not lose the trial
     let stored = p.setup.store.add_task_trial(&trial);
+    if stored.is_ok() && !demo.is_empty() {
+        let index = p
+            .setup
+            .store
+            .demonstrations(&trial.user, Some(&trial.task))
+            .map_or(0, |d| d.iter().map(|d| d.index + 1).max().unwrap_or(0));
+        let d = Demonstration {
+            user: trial.user.clone(),
+            task: trial.task.clone(),
+            index,
+            source: DemoSource::Live,
+            samples: demo,
+        };
+        if let Err(e) = p.setup.store.add_demonstration(&d) {
+            // the trial is stored; the demonstration is a by-product
+            tracing::warn!(error = %e, "could not store the trial's demonstration");
+        }
+    }
     if stored.is_ok() {
         sink(LiveUpdate::Ended(Box::new(trial)));
     }

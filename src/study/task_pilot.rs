@@ -284,8 +284,27 @@ impl TaskPilot {
         }
         let st = sim.state();
         (st.base.x_m - b.x_m).hypot(st.base.y_m - b.y_m) <= ALIGN_DRIVE_TOL_M
-            && kinematics::wrap_pi(st.base.heading_rad - b.heading_rad).abs()
-                <= ALIGN_DRIVE_TOL_RAD
+            && kinematics::wrap_pi(st.base.heading_rad - b.heading_rad).abs() <= ALIGN_DRIVE_TOL_RAD
+    }
+
+    /// The pose the user is working towards (paper 000's goal): the next reach in the plan, its
+    /// point with the gripper turned as the plan's wrist angles hold it at the current heading.
+    pub fn goal_pose(&self, sim: &SimRobot) -> Option<nalgebra::Isometry3<f64>> {
+        let heading = sim.state().base.heading_rad;
+        self.plan[self.done.min(self.plan.len())..]
+            .iter()
+            .find_map(|g| match g {
+                Subgoal::ReachPoint {
+                    point, wrist_rad, ..
+                } => Some(nalgebra::Isometry3::from_parts(
+                    nalgebra::Translation3::new(point[0], point[1], point[2]),
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Vector3::z_axis(),
+                        heading,
+                    ) * kinematics::wrist_rotation(wrist_rad[0], wrist_rad[1], wrist_rad[2]),
+                )),
+                _ => None,
+            })
     }
 
     /// The object query the user says now, if any (once).
@@ -353,11 +372,18 @@ impl TaskPilot {
         mapping: &ModeMapping,
         align: &AlignState,
         nav: &NavState,
+        auto_switch_pending: bool,
     ) {
         if let Some(goals) = self.follow_room(nav, sim) {
             self.pilot.update(now_s, live, mode, mapping, &goals);
             return;
         }
+        let update = |pilot: &mut ScriptedPilot, goals: &[AxisGoal]| {
+            // an announced automatic switch: wait for it rather than switch by hand
+            let wait = auto_switch_pending
+                && pilot.wanted(mode, mapping, goals) == super::pilot::Intent::ModeChord;
+            pilot.update(now_s, live, mode, mapping, if wait { &[] } else { goals });
+        };
         let waiting = self.follow_alignment(align);
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
@@ -384,6 +410,6 @@ impl TaskPilot {
             }
             None => Vec::new(),
         };
-        self.pilot.update(now_s, live, mode, mapping, &goals);
+        update(&mut self.pilot, &goals);
     }
 }

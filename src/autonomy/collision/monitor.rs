@@ -162,8 +162,8 @@ impl CollisionMonitor {
                 } else {
                     BASE_X_MIN_M - x
                 };
-                let inside = (BASE_X_MIN_M..=BASE_X_MAX_M).contains(&x)
-                    && y.abs() <= BASE_HALF_WIDTH_M;
+                let inside =
+                    (BASE_X_MIN_M..=BASE_X_MAX_M).contains(&x) && y.abs() <= BASE_HALF_WIDTH_M;
                 if inside || (0.0..=c.stop_margin_m).contains(&beyond) {
                     in_stop = true;
                     break;
@@ -330,7 +330,10 @@ mod tests {
         let m = monitor_with_wall(&base, 5.0);
         assert_eq!(m.limit(0.2, &base, 0.1, 0.0).zone, Zone::Clear);
         let stale = m.limit(0.5, &base, 0.1, 0.2);
-        assert_eq!((stale.zone, stale.v_mps, stale.w_radps), (Zone::NoScan, 0.0, 0.0));
+        assert_eq!(
+            (stale.zone, stale.v_mps, stale.w_radps),
+            (Zone::NoScan, 0.0, 0.0)
+        );
         // standing still needs no evidence
         assert_eq!(m.limit(9.0, &base, 0.0, 0.0).zone, Zone::Clear);
     }

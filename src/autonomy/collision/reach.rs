@@ -269,7 +269,10 @@ mod tests {
                     .map(move |s| (p * Point3::from(s)).z)
             })
             .fold(f64::INFINITY, f64::min);
-        assert!((lowest - SIDE_TABLE_TOP_M - 0.05).abs() < 2e-3, "lowest {lowest}");
+        assert!(
+            (lowest - SIDE_TABLE_TOP_M - 0.05).abs() < 2e-3,
+            "lowest {lowest}"
+        );
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! | [`demonstrator`] | simulated demonstrators (two strategies, two grasps on the Stretch) |
 //! | [`tables`] | Tables I–III of the paper on a set of demonstrations |
 //! | [`csv`] | researchers' `distance,alignment,mode` files |
+//! | [`online`] | a live trial's switcher: the user's or the generic model, hysteresis, target mode |
 
 pub mod auto;
 pub mod bench;
@@ -16,11 +17,13 @@ pub mod csv;
 pub mod demo;
 pub mod demonstrator;
 pub mod features;
+pub mod online;
 pub mod svm;
 pub mod tables;
 
 pub use auto::{AutoSwitch, AutoSwitchEvent, AutoSwitchParams};
 pub use demo::{DemoSample, DemoSource, Demonstration, ModeClass};
 pub use features::{demo_sample, ee_pose, features, mode_class, sample_features};
+pub use online::{ModelSource, OnlineStep, OnlineSwitcher};
 pub use svm::{ModeSwitchModel, ModelError, SvmParams};
 pub use tables::{Tables, evaluate};
