@@ -150,11 +150,34 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
         contact_new_bad: [0, 0],
         lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
         vote_window: 11,
+        assist: myoteleop::autonomy::AssistView {
+            condition: myoteleop::autonomy::Condition::Align,
+            monitor: Some(myoteleop::autonomy::collision::Verdict {
+                v_mps: 0.075,
+                w_radps: 0.0,
+                scale: 0.5,
+                zone: myoteleop::autonomy::collision::Zone::Slowdown,
+                time_to_collision_s: Some(1.4),
+            }),
+            align: myoteleop::autonomy::assist::AlignState::Aligning {
+                query: "cup".into(),
+                label: "cup".into(),
+                alpha: 0.8,
+                object: myoteleop::robot::ObjectId::Cup,
+            },
+            nav: myoteleop::autonomy::assist::NavState::Idle,
+            auto_mode: None,
+        },
     }
 }
 
 /// Opens the dashboard, the task picker, and starts `open-door` (the last task).
 fn start_open_door(a: &mut App) {
+    start_open_door_with(a, 0);
+}
+
+/// The same, pressing `a` in the picker `autonomy_presses` times first.
+fn start_open_door_with(a: &mut App, autonomy_presses: usize) {
     a.update(key(KeyCode::Char('u')));
     a.update(key(KeyCode::Enter));
     assert_eq!(a.active(), ScreenId::Dashboard);
@@ -169,8 +192,47 @@ fn start_open_door(a: &mut App) {
     }
     a.update(key(KeyCode::Up)); // wraps to the last task
     assert_eq!(a.dashboard().picker(), Some(TaskId::OpenDoor));
+    for _ in 0..autonomy_presses {
+        a.update(key(KeyCode::Char('a')));
+    }
     a.update(key(KeyCode::Enter));
     assert_eq!(a.active(), ScreenId::Live);
+}
+
+#[test]
+fn the_picker_chooses_the_autonomy_and_the_live_screen_takes_a_target_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    a.update(key(KeyCode::Char('u')));
+    a.update(key(KeyCode::Enter));
+    a.update(key(KeyCode::Char('l')));
+    assert!(text(&draw(&a, 120, 40)).contains("autonomy teleop"));
+    a.update(key(KeyCode::Char('a')));
+    assert!(text(&draw(&a, 120, 40)).contains("autonomy align"));
+    a.update(key(KeyCode::Esc));
+    // the choice stays for the next trial
+    start_open_door_with(&mut a, 0);
+    feed(&mut a, snapshot(SafetyState::Live));
+    let s = text(&draw(&a, 120, 40));
+    assert!(s.contains("align → 'cup' α 0.80"), "{s}");
+    assert!(s.contains("monitor slow-down ×0.50 1.4 s"), "{s}");
+    assert!(s.contains("a align to"), "key bar offers alignment:\n{s}");
+    // a opens the field; typed keys are text, not commands (n is not "next mode" here)
+    for c in ['a', 'm', 'u', 'g', 'n'] {
+        a.update(key(KeyCode::Char(c)));
+    }
+    a.update(key(KeyCode::Backspace));
+    let s = text(&draw(&a, 120, 40));
+    assert!(
+        s.contains("align to: mug") && s.contains("Enter align to it"),
+        "{s}"
+    );
+    a.update(key(KeyCode::Enter));
+    a.update(key(KeyCode::Char('x')));
+    assert_eq!(
+        a.live().sent(),
+        &[LiveCommand::Align("mug".into()), LiveCommand::CancelAlign]
+    );
 }
 
 fn feed(a: &mut App, s: LiveSnapshot) {

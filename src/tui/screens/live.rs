@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crossterm::event::{KeyCode, KeyEvent};
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
-use ratatui::text::Line;
+use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
@@ -341,10 +341,15 @@ impl LiveScreen {
     }
 
     fn key_bar(&self) -> Line<'static> {
+        if let (Stage::Starting | Stage::Running, Some(field)) = (&self.stage, &self.target) {
+            let mut line = field.line("align to", true);
+            line.spans.push(Span::styled(
+                "   type the object's name · Enter align to it · Esc cancel",
+                theme::dim(),
+            ));
+            return line;
+        }
         let text = match &self.stage {
-            Stage::Starting | Stage::Running if self.target.is_some() => {
-                "type the object's name · Enter align to it · Esc cancel".to_string()
-            }
             Stage::Starting | Stage::Running => format!(
                 "space STOP · r resume · n next mode · g gesture control {}{} · Esc end trial · ? help",
                 if self.gesture_on { "off" } else { "on" },

@@ -123,27 +123,27 @@ pub fn hand_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
     lines
 }
 
-/// The latest commands, newest first: when, and each arm's motion.
+/// The shared autonomy's line (what changes the user's commands), then the latest commands,
+/// newest first: when, and each arm's motion.
 pub fn command_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
+    let mut lines = vec![autonomy_line(snap)];
     if snap.recent_commands.is_empty() {
-        return vec![Line::styled("no command yet", theme::dim())];
+        lines.push(Line::styled("no command yet", theme::dim()));
+        return lines;
     }
-    snap.recent_commands
-        .iter()
-        .rev()
-        .map(|c| {
-            let motions: Vec<String> = c
-                .motions
-                .iter()
-                .map(|(arm, m)| format!("{} {}", arm.name(), m.name()))
-                .collect();
-            let live = c.until_ms > snap.now_ms;
-            Line::styled(
-                format!("{:>7.2} s  {}", c.at_ms / 1000.0, motions.join(", ")),
-                if live { theme::good() } else { theme::dim() },
-            )
-        })
-        .collect()
+    lines.extend(snap.recent_commands.iter().rev().map(|c| {
+        let motions: Vec<String> = c
+            .motions
+            .iter()
+            .map(|(arm, m)| format!("{} {}", arm.name(), m.name()))
+            .collect();
+        let live = c.until_ms > snap.now_ms;
+        Line::styled(
+            format!("{:>7.2} s  {}", c.at_ms / 1000.0, motions.join(", ")),
+            if live { theme::good() } else { theme::dim() },
+        )
+    }));
+    lines
 }
 
 /// Task, timer, criterion, subgoals, switching, watchdog, robot flags.
@@ -182,7 +182,6 @@ pub fn task_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
         ),
         if late { theme::bad() } else { theme::dim() },
     ));
-    lines.extend(autonomy_lines(snap));
     let r = &snap.robot;
     let mut flags = vec![format!("collisions {}", r.collisions)];
     if let Some(h) = r.held {
@@ -205,42 +204,62 @@ pub fn task_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
     lines
 }
 
-/// The shared autonomy: condition, the alignment's target and α, the collision monitor.
-pub fn autonomy_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
+/// The shared autonomy on one line: condition, what alignment / navigation / automatic
+/// switching is doing, and the collision monitor (coloured when it limits the base).
+pub fn autonomy_line(snap: &LiveSnapshot) -> Line<'static> {
+    use crate::autonomy::assist::{AlignState, NavState};
     use crate::autonomy::collision::Zone;
     let a = &snap.assist;
-    let mut lines = vec![Line::from(vec![
-        Span::styled(format!("autonomy {}", a.condition), theme::title()),
-        Span::raw(if a.condition.aligns() {
-            format!("  {}", a.align.describe())
-        } else {
-            String::new()
-        }),
-    ])];
+    let mut spans = vec![Span::styled(a.condition.name().to_string(), theme::title())];
+    let mut doing = Vec::new();
+    if a.condition.aligns() {
+        doing.push(match &a.align {
+            AlignState::Aligning { label, alpha, .. } => format!("→ '{label}' α {alpha:.2}"),
+            other => other.describe(),
+        });
+    }
+    if a.condition.navigates() {
+        doing.push(match &a.nav {
+            NavState::Following {
+                room, remaining_m, ..
+            } => format!("→ {room} {remaining_m:.1} m"),
+            other => other.describe(),
+        });
+    }
+    if let Some(m) = &a.auto_mode {
+        doing.push(match (m.pending, m.predicted) {
+            (Some((to, at_ms)), _) => format!(
+                "switching to {} in {:.1} s",
+                to.name(),
+                ((at_ms - snap.now_ms) / 1000.0).max(0.0)
+            ),
+            (None, Some(p)) => format!("suggests {}", p.name()),
+            (None, None) => "no goal to predict from".into(),
+        });
+    }
+    for d in doing {
+        spans.push(Span::raw(format!(" {d}")));
+    }
     let (text, style) = match &a.monitor {
-        None => ("collision monitor: base at rest".to_string(), theme::dim()),
+        None => (" · monitor idle".to_string(), theme::dim()),
         Some(v) => {
-            let ttc = v
-                .time_to_collision_s
-                .map(|t| format!(", contact in {t:.1} s"))
-                .unwrap_or_default();
             let style = match v.zone {
                 Zone::Clear => theme::dim(),
                 Zone::Approach | Zone::Slowdown => theme::warn(),
                 Zone::Stop | Zone::NoScan => theme::bad(),
             };
+            let ttc = v
+                .time_to_collision_s
+                .map(|t| format!(" {t:.1} s"))
+                .unwrap_or_default();
             (
-                format!(
-                    "collision monitor: {} (speed × {:.2}{ttc})",
-                    v.zone.name(),
-                    v.scale
-                ),
+                format!(" · monitor {} ×{:.2}{ttc}", v.zone.name(), v.scale),
                 style,
             )
         }
     };
-    lines.push(Line::styled(text, style));
-    lines
+    spans.push(Span::styled(text, style));
+    Line::from(spans)
 }
 
 /// The stored trial, as the clinician reads it after the end.
