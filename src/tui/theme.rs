@@ -137,3 +137,8 @@ mod tests {
         assert_ne!(heat_fill(0), heat_fill(HEAT_STEPS - 1));
     }
 }
+
+/// The collision monitor's slow-down zone on the map.
+pub const ZONE_SLOW: Color = Color::Yellow;
+/// The collision monitor's stop zone on the map.
+pub const ZONE_STOP: Color = Color::LightRed;

@@ -43,6 +43,27 @@ impl Default for MonitorConfig {
     }
 }
 
+impl MonitorConfig {
+    /// The stop (`slow: false`) or slow-down zone's corners in the world, ahead of the
+    /// footprint (`forward`) or behind it, for drawing.
+    pub fn zone_world(&self, base: &BasePose, forward: bool, slow: bool) -> [(f64, f64); 4] {
+        let depth = if slow {
+            self.slowdown_margin_m
+        } else {
+            self.stop_margin_m
+        };
+        let (x0, x1) = if forward {
+            (BASE_X_MAX_M, BASE_X_MAX_M + depth)
+        } else {
+            (BASE_X_MIN_M - depth, BASE_X_MIN_M)
+        };
+        let hw = BASE_HALF_WIDTH_M + self.side_margin_m;
+        let (s, c) = base.heading_rad.sin_cos();
+        [(x0, -hw), (x1, -hw), (x1, hw), (x0, hw)]
+            .map(|(x, y)| (base.x_m + c * x - s * y, base.y_m + s * x + c * y))
+    }
+}
+
 /// Which rule limited the twist.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

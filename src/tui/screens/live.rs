@@ -388,11 +388,24 @@ impl LiveScreen {
             b.y_m,
             b.heading_rad.to_degrees()
         ));
+        let path = match &s.assist.nav {
+            crate::autonomy::assist::NavState::Following { path, .. } => path.as_slice(),
+            _ => &[],
+        };
+        // the monitor's zones on the side the base moves to (ahead when still)
+        let forward = s.robot.velocity[crate::robot::Dof::BaseLinear.index()] >= 0.0;
+        let cfg = crate::autonomy::collision::MonitorConfig::default();
+        let zones = [
+            (cfg.zone_world(&b, forward, true), theme::ZONE_SLOW),
+            (cfg.zone_world(&b, forward, false), theme::ZONE_STOP),
+        ];
         frame.render_widget(
             FloorMap {
                 footprints: &s.footprints,
                 base: b,
                 lidar: &s.lidar_points,
+                path,
+                zones: &zones,
             },
             block.inner(map),
         );

@@ -24,6 +24,10 @@ pub struct FloorMap<'a> {
     pub base: BasePose,
     /// Lidar hits, world (x, y) metres.
     pub lidar: &'a [(f64, f64)],
+    /// Room navigation's path ahead, world (x, y) metres (empty: none).
+    pub path: &'a [(f64, f64)],
+    /// The collision monitor's zones (world corners) with their colours.
+    pub zones: &'a [([(f64, f64); 4], Color)],
 }
 
 /// Outline colour of a kind of thing.
@@ -96,6 +100,15 @@ impl Widget for FloorMap<'_> {
                     coords: self.lidar,
                     color: Color::Red,
                 });
+                for w in self.path.windows(2) {
+                    ctx.draw(&Line::new(w[0].0, w[0].1, w[1].0, w[1].1, Color::Cyan));
+                }
+                for (corners, colour) in self.zones {
+                    for i in 0..4 {
+                        let (a, b) = (corners[i], corners[(i + 1) % 4]);
+                        ctx.draw(&Line::new(a.0, a.1, b.0, b.1, *colour));
+                    }
+                }
                 ctx.layer();
                 for f in self.footprints.iter().filter(|f| f.kind == Kind::Robot) {
                     outline(ctx, f);
