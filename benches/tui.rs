@@ -123,6 +123,13 @@ fn live_snapshot() -> LiveSnapshot {
         contact_new_bad: [0, 0],
         lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
         vote_window: 11,
+        assist: myoteleop::autonomy::AssistView {
+            condition: myoteleop::autonomy::Condition::Teleop,
+            monitor: None,
+            align: myoteleop::autonomy::assist::AlignState::Idle,
+            nav: myoteleop::autonomy::assist::NavState::Idle,
+            auto_mode: None,
+        },
     }
 }
 

@@ -96,8 +96,10 @@ fn the_monitor_stops_a_user_driving_into_a_wall_that_teleoperation_hits() {
 fn a_pushing_task_opens_the_door_at_creeping_speed() {
     let task = Task::new(TaskId::OpenDoor, 1);
     let mut robot = task.start().unwrap();
-    let mut cfg = MonitorConfig::default();
-    cfg.push_creep_mps = Some(0.04);
+    let cfg = MonitorConfig {
+        push_creep_mps: Some(0.04),
+        ..MonitorConfig::default()
+    };
     let mut a = assist(Condition::Teleop, cfg);
     // arm in, lift up as the plan's first step would leave it, then push east
     let mut t = hold(&mut robot, None, &[(Dof::Arm, -0.1)], 0.0, 1.0);

@@ -31,7 +31,7 @@ use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{ModeChangeLog, Pilot, StopLog, Store, TaskTrialRecord, User};
-use crate::study::task_pilot::AssistRequest;
+use crate::study::task_pilot::{AssistRequest, PilotView};
 use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
 use crate::worker::Worker;
 
@@ -575,15 +575,18 @@ fn run_inner(
         }
         let complete = p.setup.task.is_complete(&p.robot);
         if let Some(tp) = pilot.as_mut() {
+            let view = assist.view();
             tp.update(
                 now_ms / 1000.0,
                 &p.robot,
-                p.controller.safety() == crate::control::SafetyState::Live,
-                p.controller.mode(),
-                p.controller.mapping(),
-                assist.align_state(),
-                assist.nav_state(),
-                assist.view().auto_mode.is_some_and(|a| a.pending.is_some()),
+                &PilotView {
+                    live: p.controller.safety() == crate::control::SafetyState::Live,
+                    mode: p.controller.mode(),
+                    mapping: p.controller.mapping(),
+                    align: &view.align,
+                    nav: &view.nav,
+                    auto_switch_pending: view.auto_mode.is_some_and(|a| a.pending.is_some()),
+                },
             );
             match tp.take_request() {
                 Some(AssistRequest::Align(q)) => {
@@ -627,13 +630,15 @@ fn run_inner(
             next_snapshot_ms = now_ms + period;
             let snap = snapshot(
                 &p,
-                &trial,
-                &last,
-                now_ms,
-                last_decision_ms,
-                complete,
-                pilot.as_ref(),
-                &assist,
+                &SnapshotOf {
+                    trial: &trial,
+                    last: &last,
+                    now_ms,
+                    last_decision_ms,
+                    complete,
+                    pilot: pilot.as_ref(),
+                    assist: &assist,
+                },
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
         }
@@ -687,16 +692,27 @@ fn run_inner(
     stored.map_err(|e| e.to_string())
 }
 
-fn snapshot(
-    p: &Prepared,
-    trial: &TaskTrialRecord,
-    last: &Option<Stride>,
+/// What a snapshot is made of besides the session itself.
+struct SnapshotOf<'a> {
+    trial: &'a TaskTrialRecord,
+    last: &'a Option<Stride>,
     now_ms: f64,
     last_decision_ms: f64,
     complete: bool,
-    pilot: Option<&TaskPilot>,
-    assist: &SharedAutonomy,
-) -> LiveSnapshot {
+    pilot: Option<&'a TaskPilot>,
+    assist: &'a SharedAutonomy,
+}
+
+fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
+    let SnapshotOf {
+        trial,
+        last,
+        now_ms,
+        last_decision_ms,
+        complete,
+        pilot,
+        assist,
+    } = *of;
     let c = &p.controller;
     let stats = c.stats();
     let arms = last

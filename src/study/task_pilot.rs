@@ -79,6 +79,19 @@ pub fn object_queries(id: ObjectId) -> [&'static str; 2] {
 const ALIGN_DRIVE_TOL_M: f64 = 0.06;
 const ALIGN_DRIVE_TOL_RAD: f64 = 0.12;
 
+/// What the user sees on the screen besides the robot.
+#[derive(Debug, Clone, Copy)]
+pub struct PilotView<'a> {
+    /// Gestures move the robot (not stopped, waiting for rest, or gesture control off).
+    pub live: bool,
+    pub mode: Mode,
+    pub mapping: &'a ModeMapping,
+    pub align: &'a AlignState,
+    pub nav: &'a NavState,
+    /// An automatic mode switch is announced.
+    pub auto_switch_pending: bool,
+}
+
 /// What the pilot says to the shared autonomy (voice commands in the paper).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum AssistRequest {
@@ -361,19 +374,16 @@ impl TaskPilot {
         &self.pilot
     }
 
-    /// One look at the robot and the screen (mode, bindings, whether gestures move the robot,
-    /// the alignment's state), every stride.
-    pub fn update(
-        &mut self,
-        now_s: f64,
-        sim: &SimRobot,
-        live: bool,
-        mode: Mode,
-        mapping: &ModeMapping,
-        align: &AlignState,
-        nav: &NavState,
-        auto_switch_pending: bool,
-    ) {
+    /// One look at the robot and the screen, every stride.
+    pub fn update(&mut self, now_s: f64, sim: &SimRobot, screen: &PilotView) {
+        let PilotView {
+            live,
+            mode,
+            mapping,
+            align,
+            nav,
+            auto_switch_pending,
+        } = *screen;
         if let Some(goals) = self.follow_room(nav, sim) {
             self.pilot.update(now_s, live, mode, mapping, &goals);
             return;

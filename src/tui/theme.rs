@@ -120,6 +120,11 @@ pub fn overlay_border() -> Style {
     Style::new().fg(Color::Cyan)
 }
 
+/// The collision monitor's slow-down zone on the map.
+pub const ZONE_SLOW: Color = Color::Yellow;
+/// The collision monitor's stop zone on the map.
+pub const ZONE_STOP: Color = Color::LightRed;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -137,8 +142,3 @@ mod tests {
         assert_ne!(heat_fill(0), heat_fill(HEAT_STEPS - 1));
     }
 }
-
-/// The collision monitor's slow-down zone on the map.
-pub const ZONE_SLOW: Color = Color::Yellow;
-/// The collision monitor's stop zone on the map.
-pub const ZONE_STOP: Color = Color::LightRed;

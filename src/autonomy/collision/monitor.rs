@@ -335,8 +335,10 @@ mod tests {
         let v = stop.limit(0.0, &base, -0.15, 0.0);
         assert_eq!((v.zone, v.v_mps), (Zone::Clear, -0.15));
         // a pushing task creeps on into contact
-        let mut push = MonitorConfig::default();
-        push.push_creep_mps = Some(0.04);
+        let push = MonitorConfig {
+            push_creep_mps: Some(0.04),
+            ..MonitorConfig::default()
+        };
         let mut m = CollisionMonitor::new(push);
         m.update_scan(&wall_scan(&base, BASE_X_MAX_M + 0.04), 0.0);
         let v = m.limit(0.0, &base, 0.15, 0.0);
