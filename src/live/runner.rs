@@ -586,6 +586,9 @@ fn run_inner(
                     align: &view.align,
                     nav: &view.nav,
                     auto_switch_pending: view.auto_mode.is_some_and(|a| a.pending.is_some()),
+                    monitor_stop: view.monitor.is_some_and(|v| {
+                        v.zone == crate::autonomy::collision::Zone::Stop && v.v_mps == 0.0
+                    }),
                 },
             );
             match tp.take_request() {

@@ -13,7 +13,7 @@
 use crate::autonomy::assist::{AlignState, NavState};
 use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
-use crate::robot::tasks::{Subgoal, Task};
+use crate::robot::tasks::{Subgoal, Task, Tool};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
@@ -27,6 +27,30 @@ pub fn pilot_tolerance(dof: Dof) -> f64 {
         Dof::WristYaw | Dof::WristPitch | Dof::WristRoll => 0.08,
         Dof::Gripper => 0.005,
     }
+}
+
+/// What a user does when the collision monitor holds the base: drop the blocked drive and
+/// correct the other errors (the heading first); with nothing else to correct, back off 10 cm.
+fn monitor_detour(goals: &[AxisGoal]) -> Vec<AxisGoal> {
+    let blocked = |g: &AxisGoal| g.axis == Dof::BaseLinear;
+    let mut out: Vec<AxisGoal> = goals
+        .iter()
+        .filter(|g| !blocked(g) && g.error.abs() > g.tolerance)
+        .copied()
+        .collect();
+    if out.is_empty() && goals.iter().any(blocked) {
+        let sign = goals
+            .iter()
+            .find(|g| blocked(g))
+            .map_or(1.0, |g| g.error.signum());
+        out.push(AxisGoal {
+            axis: Dof::BaseLinear,
+            error: -0.1 * sign,
+            tolerance: pilot_tolerance(Dof::BaseLinear),
+            rate: 0.0,
+        });
+    }
+    out
 }
 
 /// Seconds with nothing outside tolerance before the pilot calls a subgoal done.
@@ -78,6 +102,8 @@ pub fn object_queries(id: ObjectId) -> [&'static str; 2] {
 /// object within the arm's reach roughly (m, rad): the alignment turns the base onto it.
 const ALIGN_DRIVE_TOL_M: f64 = 0.06;
 const ALIGN_DRIVE_TOL_RAD: f64 = 0.12;
+/// How long the user watches an alignment that does not finish before reaching by hand (s).
+const ALIGN_PATIENCE_S: f64 = 10.0;
 
 /// What the user sees on the screen besides the robot.
 #[derive(Debug, Clone, Copy)]
@@ -90,6 +116,8 @@ pub struct PilotView<'a> {
     pub nav: &'a NavState,
     /// An automatic mode switch is announced.
     pub auto_switch_pending: bool,
+    /// The collision monitor holds the base in its stop zone (the screen shows it red).
+    pub monitor_stop: bool,
 }
 
 /// What the pilot says to the shared autonomy (voice commands in the paper).
@@ -125,14 +153,14 @@ enum RoomUse {
 }
 
 /// Where the pilot is with alignment for the current subgoal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum AlignUse {
     /// Alignment off, or this subgoal has no object to align to.
     None,
     /// Will name the object (query index) at the next look.
     Ask(usize),
-    /// Asked with this query index; waiting for the robot.
-    Waiting(usize),
+    /// Asked with this query index at this time (s); waiting for the robot.
+    Waiting(usize, f64),
     /// Aligned, or given up: reach by hand.
     Finished,
 }
@@ -269,12 +297,18 @@ impl TaskPilot {
         self
     }
 
-    /// The object subgoal `i` reaches for, when the next subgoal grasps it.
+    /// The object subgoal `i` reaches for, when the next subgoal grasps it from the side
+    /// (alignment brings the grasp centre to the object's centroid height: for a grasp from
+    /// above that would put the fingertips into the table, so the user reaches by hand).
     fn reach_target(&self, i: usize) -> Option<ObjectId> {
         match (self.plan.get(i), self.plan.get(i + 1)) {
-            (Some(Subgoal::ReachPoint { .. }), Some(Subgoal::Grasp { object: Some(id) })) => {
-                Some(*id)
-            }
+            (
+                Some(Subgoal::ReachPoint {
+                    tool: Tool::GraspCentre,
+                    ..
+                }),
+                Some(Subgoal::Grasp { object: Some(id) }),
+            ) => Some(*id),
             _ => None,
         }
     }
@@ -328,7 +362,7 @@ impl TaskPilot {
     /// Reads the alignment's state the way the user watches the robot: waits while it aligns,
     /// names the object more specifically when it turned to the wrong one or found nothing,
     /// and reaches by hand after a second failure. Returns whether the pilot waits (rests).
-    fn follow_alignment(&mut self, align: &AlignState) -> bool {
+    fn follow_alignment(&mut self, now_s: f64, align: &AlignState) -> bool {
         let Some(id) = self.reach_target(self.done) else {
             return false;
         };
@@ -336,10 +370,15 @@ impl TaskPilot {
             AlignUse::None | AlignUse::Finished => false,
             AlignUse::Ask(q) => {
                 self.request = Some(AssistRequest::Align(object_queries(id)[q].to_string()));
-                self.align = AlignUse::Waiting(q);
+                self.align = AlignUse::Waiting(q, now_s);
                 true
             }
-            AlignUse::Waiting(q) => match align {
+            AlignUse::Waiting(_, since) if now_s - since > ALIGN_PATIENCE_S => {
+                self.align = AlignUse::Finished;
+                self.request = Some(AssistRequest::CancelAlign);
+                false
+            }
+            AlignUse::Waiting(q, _) => match align {
                 AlignState::Aligning { object, .. } if *object == id => true,
                 AlignState::Aligned { .. } => {
                     self.align = AlignUse::Finished;
@@ -383,18 +422,27 @@ impl TaskPilot {
             align,
             nav,
             auto_switch_pending,
+            monitor_stop,
         } = *screen;
         if let Some(goals) = self.follow_room(nav, sim) {
             self.pilot.update(now_s, live, mode, mapping, &goals);
             return;
         }
         let update = |pilot: &mut ScriptedPilot, goals: &[AxisGoal]| {
+            // the monitor stops the base short of something: steer first, or back off a little
+            let steered: Vec<AxisGoal>;
+            let goals = if monitor_stop {
+                steered = monitor_detour(goals);
+                &steered[..]
+            } else {
+                goals
+            };
             // an announced automatic switch: wait for it rather than switch by hand
             let wait = auto_switch_pending
                 && pilot.wanted(mode, mapping, goals) == super::pilot::Intent::ModeChord;
             pilot.update(now_s, live, mode, mapping, if wait { &[] } else { goals });
         };
-        let waiting = self.follow_alignment(align);
+        let waiting = self.follow_alignment(now_s, align);
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
             Some(sub) => {
