@@ -66,9 +66,10 @@ pub struct LiveArgs {
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
     /// Shared autonomy: teleop, align, room, align+room or auto-mode (the LiDAR collision
-    /// monitor is always on).
-    #[arg(long, default_value = "teleop", value_parser = parse_condition)]
-    pub autonomy: Condition,
+    /// monitor is always on). Default: auto-mode when the user's profile turns automatic mode
+    /// switching on, else teleop.
+    #[arg(long, value_parser = parse_condition)]
+    pub autonomy: Option<Condition>,
 }
 
 fn parse_condition(s: &str) -> Result<Condition, String> {
@@ -122,6 +123,11 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
+    let autonomy = match (a.autonomy, store.user(&a.user)?) {
+        (Some(c), _) => c,
+        (None, Some(u)) if u.auto_mode_switching => Condition::AutoMode,
+        _ => Condition::Teleop,
+    };
     let (source, control) = crate::signal::sim::day_sleeves(a.seed, date, a.mains)?;
     let (tx, rx) = mpsc::channel();
     let runner = LiveRunner::start(
@@ -148,7 +154,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             task: Task::new(task_id, a.seed),
             time_limit_s: a.time_limit_s,
             speeds: MotionSpeeds::default(),
-            autonomy: a.autonomy,
+            autonomy,
             maps_dir: Some(crate::autonomy::navigate::home_map_dir(&paths.data_dir)),
             snapshot_hz: 0.0,
             cameras: None,

@@ -4,6 +4,7 @@
 //! name = "study-participant"
 //! description = "…"
 //! arms = ["left", "right"]
+//! auto_mode_switching = false  # optional; live trials switch modes automatically by default
 //! [vocabulary]
 //! left = ["rest", "wrist-flexion", …]
 //! right = ["rest", "wrist-flexion", "wrist-extension"]

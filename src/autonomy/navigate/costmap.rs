@@ -103,14 +103,13 @@ impl Costmap {
 
     /// The cell (column, row) holding a world point, if inside.
     pub fn cell_of(&self, x_m: f64, y_m: f64) -> Option<(usize, usize)> {
-        let c = ((x_m - self.origin_m[0]) / self.resolution_m).floor();
-        let r = ((y_m - self.origin_m[1]) / self.resolution_m).floor();
-        if c.is_finite() && r.is_finite() && c >= 0.0 && r >= 0.0 {
-            let (c, r) = (c as usize, r as usize);
-            (c < self.width && r < self.height).then_some((c, r))
-        } else {
-            None
-        }
+        super::map::cell_in(
+            self.origin_m,
+            self.resolution_m,
+            (self.width, self.height),
+            x_m,
+            y_m,
+        )
     }
 
     pub fn cell_centre(&self, col: usize, row: usize) -> [f64; 2] {

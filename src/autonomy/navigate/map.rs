@@ -133,14 +133,13 @@ impl OccupancyGrid {
 
     /// The cell (column, row) holding a world point, if inside the grid.
     pub fn cell_of(&self, x_m: f64, y_m: f64) -> Option<(usize, usize)> {
-        let c = ((x_m - self.origin_m[0]) / self.resolution_m).floor();
-        let r = ((y_m - self.origin_m[1]) / self.resolution_m).floor();
-        if c.is_finite() && r.is_finite() && c >= 0.0 && r >= 0.0 {
-            let (c, r) = (c as usize, r as usize);
-            (c < self.width && r < self.height).then_some((c, r))
-        } else {
-            None
-        }
+        cell_in(
+            self.origin_m,
+            self.resolution_m,
+            (self.width, self.height),
+            x_m,
+            y_m,
+        )
     }
 
     pub fn get(&self, col: usize, row: usize) -> Occupancy {
@@ -417,6 +416,25 @@ fn parse_pgm(file: &Path, bytes: &[u8]) -> Result<(usize, usize, u16, Vec<u8>), 
         )));
     }
     Ok((width, height, maxval as u16, data[..need].to_vec()))
+}
+
+/// The cell (column, row) of a `size` = (width, height) grid at `origin_m` holding a world
+/// point, if inside (the map and the costmap share the geometry).
+pub(super) fn cell_in(
+    origin_m: [f64; 2],
+    resolution_m: f64,
+    size: (usize, usize),
+    x_m: f64,
+    y_m: f64,
+) -> Option<(usize, usize)> {
+    let c = ((x_m - origin_m[0]) / resolution_m).floor();
+    let r = ((y_m - origin_m[1]) / resolution_m).floor();
+    if c.is_finite() && r.is_finite() && c >= 0.0 && r >= 0.0 {
+        let (c, r) = (c as usize, r as usize);
+        (c < size.0 && r < size.1).then_some((c, r))
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]

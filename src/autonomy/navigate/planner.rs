@@ -205,8 +205,13 @@ impl Planner {
         } else {
             pts[0] = start;
         }
-        let last = pts.len() - 1;
-        pts[last] = goal;
+        // start and goal in one cell: the path is the two points
+        if pts.len() == 1 {
+            pts.push(goal);
+        } else {
+            let last = pts.len() - 1;
+            pts[last] = goal;
+        }
         let pts = if self.params.smooth {
             self.smooth(&pts, escaped)
         } else {
@@ -350,6 +355,16 @@ mod tests {
         assert_eq!(path.points[0], start);
         assert!(p.costmap.is_free(path.points[1][0], path.points[1][1]));
         assert!((path.points[1][0] - start[0]).hypot(path.points[1][1] - start[1]) <= 0.4);
+    }
+
+    #[test]
+    fn start_and_goal_in_one_cell_keep_both_ends() {
+        // the case proptest found: both points inside the same 5 cm cell
+        let p = planner();
+        let (start, goal) = ([4.2525, 3.3234], [4.2733, 3.3025]);
+        let path = p.plan(start, goal).unwrap();
+        assert_eq!(path.points[0], start);
+        assert_eq!(path.end(), goal);
     }
 
     fn free_cells() -> &'static Vec<(usize, usize)> {

@@ -83,6 +83,8 @@ pub struct DashboardScreen {
     picker: Option<usize>,
     /// The picker's shared autonomy for the next trial.
     autonomy: crate::autonomy::Condition,
+    /// The clinician chose it (`a`); until then it follows the user's profile.
+    autonomy_chosen: bool,
 }
 
 impl DashboardScreen {
@@ -153,6 +155,7 @@ impl DashboardScreen {
                 let all = crate::autonomy::Condition::ALL;
                 let k = all.iter().position(|c| *c == self.autonomy).unwrap_or(0);
                 self.autonomy = all[(k + 1) % all.len()];
+                self.autonomy_chosen = true;
             }
             KeyCode::Enter => {
                 self.picker = None;
@@ -164,7 +167,7 @@ impl DashboardScreen {
         Nav::Stay
     }
 
-    pub fn handle_key(&mut self, key: KeyEvent, _ctx: &mut Ctx) -> Nav {
+    pub fn handle_key(&mut self, key: KeyEvent, ctx: &mut Ctx) -> Nav {
         if let Some(i) = self.picker {
             return self.picker_key(i, key);
         }
@@ -182,6 +185,14 @@ impl DashboardScreen {
             KeyCode::Char('e') if self.today.is_some() => Nav::Go(ScreenId::MotionTest),
             KeyCode::Char('l') if self.today.is_some() => {
                 self.picker = Some(0);
+                if !self.autonomy_chosen {
+                    let auto = ctx.user.as_ref().is_some_and(|u| u.auto_mode_switching);
+                    self.autonomy = if auto {
+                        crate::autonomy::Condition::AutoMode
+                    } else {
+                        crate::autonomy::Condition::Teleop
+                    };
+                }
                 Nav::Stay
             }
             KeyCode::Char('u') => Nav::Go(ScreenId::Users),
