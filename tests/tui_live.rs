@@ -229,9 +229,31 @@ fn the_picker_chooses_the_autonomy_and_the_live_screen_takes_a_target_by_name() 
     );
     a.update(key(KeyCode::Enter));
     a.update(key(KeyCode::Char('x')));
+    // room navigation is off in an align trial: w is no key here
+    a.update(key(KeyCode::Char('w')));
     assert_eq!(
         a.live().sent(),
         &[LiveCommand::Align("mug".into()), LiveCommand::CancelAlign]
+    );
+    a.update(key(KeyCode::Esc));
+    a.update(key(KeyCode::Esc));
+    // two presses on from align: room; w opens "go to", Enter sends the room
+    a.update(key(KeyCode::Char('l')));
+    a.update(key(KeyCode::Char('a')));
+    a.update(key(KeyCode::Up));
+    a.update(key(KeyCode::Enter));
+    feed(&mut a, snapshot(SafetyState::Live));
+    assert!(text(&draw(&a, 120, 40)).contains("w go to room"));
+    a.update(key(KeyCode::Char('w')));
+    for c in "kitchen".chars() {
+        a.update(key(KeyCode::Char(c)));
+    }
+    assert!(text(&draw(&a, 120, 40)).contains("go to: kitchen"));
+    a.update(key(KeyCode::Enter));
+    a.update(key(KeyCode::Char('h')));
+    assert_eq!(
+        a.live().sent(),
+        &[LiveCommand::Room("kitchen".into()), LiveCommand::CancelRoom]
     );
 }
 

@@ -44,6 +44,11 @@ const KEYS: &[(&str, &str)] = &[
     ),
     ("x", "stop aligning (control is all the user's)"),
     (
+        "w",
+        "go to a room: type its name; the base follows the path while the user commands forward",
+    ),
+    ("h", "stop navigating"),
+    (
         "Esc",
         "end the trial (stored); after the end: back to today's dashboard",
     ),
@@ -83,12 +88,21 @@ pub fn command_for(key: KeyEvent, gesture_on: bool) -> Option<LiveCommand> {
     Some(LiveCommand::Operator(op))
 }
 
+/// What a typed name is for (text standing in for the paper's voice commands).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Entry {
+    /// An object to align to.
+    Object,
+    /// A room to navigate to.
+    Room,
+}
+
 /// The live screen.
 pub struct LiveScreen {
     task: Option<TaskId>,
     autonomy: Condition,
-    /// The "align to" field, while it is open.
-    target: Option<TextInput>,
+    /// The "align to" (object) or "go to" (room) field, while it is open.
+    target: Option<(Entry, TextInput)>,
     stage: Stage,
     /// Which classifier decodes, or why not the CNN.
     notice: Option<String>,
@@ -291,16 +305,20 @@ impl LiveScreen {
                 _ => Nav::Stay,
             };
         }
-        let cmd = if let Some(field) = self.target.as_mut() {
-            // typing the target object's name (text standing in for speech)
+        let cmd = if let Some((entry, field)) = self.target.as_mut() {
+            // typing an object's or a room's name (text standing in for speech)
             match key.code {
                 KeyCode::Enter => {
                     let q = field.value.trim().to_string();
+                    let entry = *entry;
                     self.target = None;
                     if q.is_empty() {
                         return Nav::Stay;
                     }
-                    LiveCommand::Align(q)
+                    match entry {
+                        Entry::Object => LiveCommand::Align(q),
+                        Entry::Room => LiveCommand::Room(q),
+                    }
                 }
                 KeyCode::Esc => {
                     self.target = None;
@@ -314,10 +332,15 @@ impl LiveScreen {
         } else {
             match key.code {
                 KeyCode::Char('a') if self.autonomy.aligns() => {
-                    self.target = Some(TextInput::new(40));
+                    self.target = Some((Entry::Object, TextInput::new(40)));
                     return Nav::Stay;
                 }
                 KeyCode::Char('x') if self.autonomy.aligns() => LiveCommand::CancelAlign,
+                KeyCode::Char('w') if self.autonomy.navigates() => {
+                    self.target = Some((Entry::Room, TextInput::new(32)));
+                    return Nav::Stay;
+                }
+                KeyCode::Char('h') if self.autonomy.navigates() => LiveCommand::CancelRoom,
                 _ => match command_for(key, self.gesture_on) {
                     Some(c) => c,
                     None => return Nav::Stay,
@@ -341,22 +364,33 @@ impl LiveScreen {
     }
 
     fn key_bar(&self) -> Line<'static> {
-        if let (Stage::Starting | Stage::Running, Some(field)) = (&self.stage, &self.target) {
-            let mut line = field.line("align to", true);
-            line.spans.push(Span::styled(
-                "   type the object's name · Enter align to it · Esc cancel",
-                theme::dim(),
-            ));
+        if let (Stage::Starting | Stage::Running, Some((entry, field))) =
+            (&self.stage, &self.target)
+        {
+            let (label, hint) = match entry {
+                Entry::Object => (
+                    "align to",
+                    "   type the object's name · Enter align to it · Esc cancel",
+                ),
+                Entry::Room => (
+                    "go to",
+                    "   type a room (bedroom, bedroom-user, hallway, kitchen, kitchen-table) · Enter plan · Esc cancel",
+                ),
+            };
+            let mut line = field.line(label, true);
+            line.spans.push(Span::styled(hint, theme::dim()));
             return line;
         }
         let text = match &self.stage {
             Stage::Starting | Stage::Running => format!(
                 "space STOP · r resume · n next mode · g gesture control {}{} · Esc end trial · ? help",
                 if self.gesture_on { "off" } else { "on" },
-                if self.autonomy.aligns() {
-                    " · a align to… · x stop aligning"
-                } else {
-                    ""
+                match (self.autonomy.aligns(), self.autonomy.navigates()) {
+                    (true, true) =>
+                        " · a align to… · x stop aligning · w go to room… · h stop navigating",
+                    (true, false) => " · a align to… · x stop aligning",
+                    (false, true) => " · w go to room… · h stop navigating",
+                    (false, false) => "",
                 }
             ),
             Stage::Ending => "ending the trial: storing it…".to_string(),
