@@ -7,9 +7,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::args::OutputFormat;
-use crate::autonomy::navigate::{
-    Costmap, InflationParams, Occupancy, OccupancyGrid, RoomGoals, home_map_dir,
-};
+use crate::autonomy::navigate::{Costmap, InflationParams, Occupancy, OccupancyGrid, home_map_dir};
 use crate::paths::DataPaths;
 
 /// Options of `map`.
@@ -52,15 +50,7 @@ pub fn run(a: &MapArgs, paths: &DataPaths) -> anyhow::Result<()> {
         .unwrap_or_else(|| home_map_dir(&paths.data_dir));
     let grid = OccupancyGrid::paper_home();
     grid.save_ros(&dir)?;
-    let rooms_path = dir.join("rooms.toml");
-    // A rooms file someone edited for this home is kept; otherwise the defaults are written.
-    let rooms = if rooms_path.exists() {
-        RoomGoals::load(&rooms_path)?
-    } else {
-        let r = RoomGoals::paper_home();
-        r.save(&rooms_path)?;
-        r
-    };
+    let rooms = crate::autonomy::navigate::rooms::rooms_in(&dir)?;
     let cm = Costmap::new(&grid, InflationParams::default());
     let report = MapReport {
         dir: dir.clone(),

@@ -179,6 +179,19 @@ pub fn home_map_dir(data_dir: &Path) -> PathBuf {
     data_dir.join("maps").join(PAPER_HOME)
 }
 
+/// The room goals in `dir/rooms.toml`; a file someone edited for this home is kept, a missing
+/// one is written with the paper home's defaults.
+pub fn rooms_in(dir: &Path) -> Result<RoomGoals, HomeMapError> {
+    let rooms_path = dir.join("rooms.toml");
+    if rooms_path.exists() {
+        Ok(RoomGoals::load(&rooms_path)?)
+    } else {
+        let r = RoomGoals::paper_home();
+        r.save(&rooms_path)?;
+        Ok(r)
+    }
+}
+
 /// The paper home's map and rooms from `<data dir>/maps/paper-home/`, built from the
 /// simulation and saved there on first use (and the default rooms written if missing).
 pub fn home_map(data_dir: &Path) -> Result<HomeMap, HomeMapError> {
@@ -196,14 +209,7 @@ pub fn load_or_build(dir: &Path) -> Result<HomeMap, HomeMapError> {
         g.save_ros(dir)?;
         (g, true)
     };
-    let rooms_path = dir.join("rooms.toml");
-    let rooms = if rooms_path.exists() {
-        RoomGoals::load(&rooms_path)?
-    } else {
-        let r = RoomGoals::paper_home();
-        r.save(&rooms_path)?;
-        r
-    };
+    let rooms = rooms_in(dir)?;
     Ok(HomeMap {
         dir: dir.to_path_buf(),
         grid,
