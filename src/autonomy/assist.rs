@@ -202,13 +202,30 @@ impl SharedAutonomy {
     }
 
     pub fn view(&self) -> AssistView {
+        let mut nav = self.nav_state.clone();
+        // the path for the map, only when a screen asks
+        if let (NavState::Following { path, .. }, Some((_, n))) = (&mut nav, &self.navigator) {
+            *path = n
+                .path()
+                .map(|p| p.points.iter().map(|q| (q[0], q[1])).collect())
+                .unwrap_or_default();
+        }
         AssistView {
             condition: self.condition,
             monitor: self.last_verdict,
             align: self.align_state.clone(),
-            nav: self.nav_state.clone(),
+            nav,
             auto_mode: self.auto_mode,
         }
+    }
+
+    /// The collision monitor's latest verdict (none while the base is not commanded).
+    pub fn monitor_verdict(&self) -> Option<Verdict> {
+        self.last_verdict
+    }
+
+    pub fn auto_mode(&self) -> Option<AutoModeView> {
+        self.auto_mode
     }
 
     /// Automatic mode switching's latest state (the runner owns the switcher: switching is
@@ -225,11 +242,6 @@ impl SharedAutonomy {
 
     pub fn nav_state(&self) -> &NavState {
         &self.nav_state
-    }
-
-    /// The room goals navigation knows (none without a map).
-    pub fn rooms(&self) -> Option<&RoomGoals> {
-        self.nav_map.as_ref().map(|m| &m.rooms)
     }
 
     /// The user names a room: a path is planned there, and the base follows it while the user
@@ -301,10 +313,8 @@ impl SharedAutonomy {
             NavStatus::Following => NavState::Following {
                 room: room.clone(),
                 remaining_m: out.remaining_m,
-                path: nav
-                    .path()
-                    .map(|p| p.points.iter().map(|q| (q[0], q[1])).collect())
-                    .unwrap_or_default(),
+                // filled in by `view`
+                path: Vec::new(),
             },
             NavStatus::Arrived => NavState::Arrived { room: room.clone() },
             NavStatus::NoPath => NavState::NoPath {

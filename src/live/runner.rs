@@ -245,6 +245,32 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
 /// 0.4 s of motor delay to the pilot's reaction time in headless runs.
 pub const LOCKSTEP_MOTOR_LEAD_S: f64 = 0.4;
 
+/// A named object or room, or cancelling one (the clinician's keys or the pilot's words), to
+/// the shared autonomy; other commands are not its business.
+fn to_assist(assist: &mut SharedAutonomy, robot: &SimRobot, c: LiveCommand) {
+    match c {
+        LiveCommand::Align(q) => {
+            assist.request_align(&q, robot);
+        }
+        LiveCommand::CancelAlign => assist.cancel_align(),
+        LiveCommand::Room(r) => {
+            assist.request_room(&r, robot);
+        }
+        LiveCommand::CancelRoom => assist.cancel_room(),
+        LiveCommand::Operator(_) | LiveCommand::EndTrial => {}
+    }
+}
+
+impl From<AssistRequest> for LiveCommand {
+    fn from(r: AssistRequest) -> Self {
+        match r {
+            AssistRequest::Align(q) => LiveCommand::Align(q),
+            AssistRequest::CancelAlign => LiveCommand::CancelAlign,
+            AssistRequest::Room(r) => LiveCommand::Room(r),
+        }
+    }
+}
+
 /// How fast the base may push into contact in a pushing task (the door), m/s.
 pub const PUSH_CREEP_MPS: f64 = 0.04;
 
@@ -397,7 +423,8 @@ fn run_inner(
         if p.setup.autonomy.aligns() {
             tp = tp.with_alignment();
         }
-        if let (true, Some(m)) = (p.setup.autonomy.navigates(), &p.nav_map) {
+        // the map is there only when the trial navigates
+        if let Some(m) = &p.nav_map {
             tp = tp.with_room_navigation(&m.rooms);
         }
         tp
@@ -483,14 +510,7 @@ fn run_inner(
             match c {
                 LiveCommand::Operator(op) => outs.extend(p.controller.on_operator(now_ms, op)),
                 LiveCommand::EndTrial => end_now = true,
-                LiveCommand::Align(q) => {
-                    assist.request_align(&q, &p.robot);
-                }
-                LiveCommand::CancelAlign => assist.cancel_align(),
-                LiveCommand::Room(r) => {
-                    assist.request_room(&r, &p.robot);
-                }
-                LiveCommand::CancelRoom => assist.cancel_room(),
+                c => to_assist(&mut assist, &p.robot, c),
             }
         }
         if end_now {
@@ -569,46 +589,38 @@ fn run_inner(
                 lift_m = st.joints.lift_m,
                 arm_m = st.joints.arm_m,
                 velocity = ?st.velocity,
-                monitor = ?assist.view().monitor,
+                monitor = ?assist.monitor_verdict(),
                 "collision"
             );
         }
         let complete = p.setup.task.is_complete(&p.robot);
         if let Some(tp) = pilot.as_mut() {
-            let view = assist.view();
+            let monitor = assist.monitor_verdict();
             tp.update(
-                now_ms / 1000.0,
+                now_s,
                 &p.robot,
                 &PilotView {
-                    live: p.controller.safety() == crate::control::SafetyState::Live,
+                    live,
                     mode: p.controller.mode(),
                     mapping: p.controller.mapping(),
-                    align: &view.align,
-                    nav: &view.nav,
-                    auto_switch_pending: view.auto_mode.is_some_and(|a| a.pending.is_some()),
-                    monitor_stop: view.monitor.is_some_and(|v| {
+                    align: assist.align_state(),
+                    nav: assist.nav_state(),
+                    auto_switch_pending: assist.auto_mode().is_some_and(|a| a.pending.is_some()),
+                    monitor_stop: monitor.is_some_and(|v| {
                         v.zone == crate::autonomy::collision::Zone::Stop && v.v_mps == 0.0
                     }),
                 },
             );
-            match tp.take_request() {
-                Some(AssistRequest::Align(q)) => {
-                    assist.request_align(&q, &p.robot);
-                }
-                Some(AssistRequest::CancelAlign) => assist.cancel_align(),
-                Some(AssistRequest::Room(r)) => {
-                    assist.request_room(&r, &p.robot);
-                }
-                None => {}
+            if let Some(r) = tp.take_request() {
+                to_assist(&mut assist, &p.robot, r.into());
             }
         }
         if let (Some(s), Some(tp)) = (&stride, pilot.as_ref())
             && now_ms >= next_log_ms
         {
             next_log_ms = now_ms + 1000.0;
-            let st = p.robot.state();
             tracing::debug!(
-                t_s = now_ms / 1000.0,
+                t_s = now_s,
                 mode = %p.controller.mode(),
                 safety = p.controller.safety().name(),
                 attempting = ?tp.pilot().attempting(),
@@ -620,7 +632,7 @@ fn run_inner(
                 lift_m = st.joints.lift_m,
                 arm_m = st.joints.arm_m,
                 collisions = st.collisions,
-                monitor = ?assist.view().monitor.map(|v| v.zone),
+                monitor = ?assist.monitor_verdict().map(|v| v.zone),
                 "live"
             );
         }

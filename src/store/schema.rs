@@ -400,14 +400,21 @@ pub const MIGRATIONS: &[Migration] = &[
     },
 ];
 
-fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
+/// Creates the trees `which` selects with their `meta` descriptions (idempotent); the `meta`
+/// tree.
+fn create_trees(db: &sled::Db, which: impl Fn(&TreeSpec) -> bool) -> sled::Result<sled::Tree> {
     let meta = db.open_tree(tree::META)?;
-    for t in TREES.iter().filter(|t| t.since <= 1) {
+    for t in TREES.iter().filter(|t| which(t)) {
         db.open_tree(t.name)?;
         let mut k = meta_key::TREE_PREFIX.to_vec();
         k.extend_from_slice(t.name.as_bytes());
         meta.insert(k, tree_description(t).as_bytes())?;
     }
+    Ok(meta)
+}
+
+fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
+    let meta = create_trees(db, |t| t.since <= 1)?;
     for k in [meta_key::NEXT_SESSION_ID, meta_key::NEXT_MODEL_ID] {
         if meta.get(k)?.is_none() {
             meta.insert(k, &1u64.to_be_bytes())?;
@@ -420,13 +427,7 @@ fn migrate_v0_to_v1(db: &sled::Db) -> sled::Result<()> {
 /// users and task trials their new trailing fields (below). Idempotent: opening an existing
 /// tree keeps its records, and a record that already decodes as v2 is left alone.
 fn migrate_v1_to_v2(db: &sled::Db) -> sled::Result<()> {
-    let meta = db.open_tree(tree::META)?;
-    for t in TREES.iter().filter(|t| t.since == 2) {
-        db.open_tree(t.name)?;
-        let mut k = meta_key::TREE_PREFIX.to_vec();
-        k.extend_from_slice(t.name.as_bytes());
-        meta.insert(k, tree_description(t).as_bytes())?;
-    }
+    create_trees(db, |t| t.since == 2)?;
     // users: `auto_mode_switching` = false (one zero byte)
     append_fields::<super::records::User>(&db.open_tree(tree::USERS)?, &[0])?;
     super::task_trials::migrate_task_trials_v1_to_v2(&db.open_tree(tree::TASK_TRIALS)?)
