@@ -8,6 +8,13 @@ use myoteleop::cli::{Cli, init_logging, run};
 use myoteleop::paths::DataPaths;
 
 fn main() -> ExitCode {
+    // a closed pipe (`myoteleop … | head`) ends the process quietly, as for any Unix tool,
+    // instead of a panic in println!
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to the default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let paths = match DataPaths::resolve(cli.db.as_deref()) {
         Ok(p) => p,

@@ -11,6 +11,7 @@ use chrono::NaiveDate;
 
 use crate::autonomy::assist::{AutoModeView, NavMap};
 use crate::autonomy::collision::MonitorConfig;
+use crate::autonomy::modeswitch::online::MIN_OWN_SAMPLES;
 use crate::autonomy::modeswitch::{
     DemoSource, Demonstration, OnlineSwitcher, demo_sample, ee_pose,
 };
@@ -218,6 +219,18 @@ fn prepare(mut setup: LiveSetup) -> Result<Prepared, LiveError> {
             .into_iter()
             .filter(|d| d.source == DemoSource::Live)
             .collect();
+        // the generic model of the simulated demonstrators ping-pongs on this robot's tasks (a
+        // new user's drink-from-cup: 99 switches, 47 automatic, not completed): only the
+        // user's own teleoperation trains the switcher in a live trial
+        let samples: usize = own.iter().map(|d| d.samples.len()).sum();
+        if samples < MIN_OWN_SAMPLES {
+            return Err(LiveError::Precondition(format!(
+                "automatic mode switching needs {}'s own teleoperation demonstrations: {samples} of \
+                 {MIN_OWN_SAMPLES} samples so far; run trials with --autonomy teleop (or align, \
+                 room) first",
+                user.id
+            )));
+        }
         let s = OnlineSwitcher::train(&own, setup.task.setup.seed)
             .map_err(|e| LiveError::Precondition(format!("automatic mode switching: {e}")))?;
         tracing::info!(model = %s.source(), "automatic mode switching");

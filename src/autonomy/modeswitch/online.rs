@@ -4,7 +4,8 @@
 //! The model is the user's own when they have recorded enough teleoperation demonstrations in
 //! live trials (`Store::demonstrations`), else a user-generic model fitted on the simulated
 //! demonstrators (both strategies, both tasks) — paper 000's Table III: generic models carry
-//! over to a new user better than another user's. Training data are thinned to at most
+//! over to a new user better than another user's. Live trials use only the user's own (the
+//! runner refuses below [`MIN_OWN_SAMPLES`]): the generic model ping-pongs on this robot. Training data are thinned to at most
 //! [`MAX_TRAINING_SAMPLES`] samples so a trial starts within a second.
 
 use nalgebra::Isometry3;
