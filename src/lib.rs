@@ -15,6 +15,7 @@ pub mod live;
 pub mod paths;
 pub mod profile;
 pub mod protocol;
+pub mod review;
 pub mod robot;
 pub mod signal;
 pub mod store;

@@ -136,7 +136,7 @@ fn a_stalled_stream_trips_the_watchdog_and_the_trial_is_stored_with_its_stops() 
                 assert!(s.decision_age_ms > s.decision_timeout_ms, "stalled: {s:?}");
                 assert!(!s.safety.name().is_empty());
             }
-            LiveUpdate::Ended(r) => {
+            LiveUpdate::Ended(r, _) => {
                 trial = Some(r);
                 break;
             }
@@ -221,7 +221,7 @@ fn commands_with_contacts(faults: bool) -> usize {
             cameras: None,
         },
         move |u| match u {
-            LiveUpdate::Ended(_) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+            LiveUpdate::Ended(..) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
             _ => true,
         },
     )
@@ -230,7 +230,7 @@ fn commands_with_contacts(faults: bool) -> usize {
         .recv_timeout(Duration::from_secs(60))
         .expect("the trial ends")
     {
-        LiveUpdate::Ended(r) => r,
+        LiveUpdate::Ended(r, _) => r,
         other => panic!("{other:?}"),
     };
     runner.join();

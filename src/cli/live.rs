@@ -160,7 +160,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             cameras: None,
         },
         move |u| match u {
-            LiveUpdate::Ended(_) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+            LiveUpdate::Ended(..) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
             _ => true,
         },
     )?;
@@ -168,7 +168,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
         Err(anyhow::anyhow!("the live session ended without a trial"));
     for u in rx.iter() {
         match u {
-            LiveUpdate::Ended(r) => outcome = Ok(r),
+            LiveUpdate::Ended(r, _) => outcome = Ok(r),
             LiveUpdate::Failed(e) => outcome = Err(anyhow::anyhow!(e)),
             _ => {}
         }

@@ -98,8 +98,9 @@ pub enum LiveUpdate {
     },
     Snapshot(Box<LiveSnapshot>),
     Control(ControlOutput),
-    /// The trial ended and is stored.
-    Ended(Box<TaskTrialRecord>),
+    /// The trial ended and is stored, with its seq in the day's task-trial log (what a
+    /// questionnaire answered after it refers to).
+    Ended(Box<TaskTrialRecord>, u32),
     Failed(String),
 }
 
@@ -711,13 +712,13 @@ fn run_inner(
             tracing::warn!(error = %e, "could not store the trial's demonstration");
         }
     }
-    if stored.is_ok() {
-        sink(LiveUpdate::Ended(Box::new(trial)));
+    if let Ok(seq) = stored {
+        sink(LiveUpdate::Ended(Box::new(trial), seq));
     }
     drop(dec_rx);
     acquisition.stop();
     let _ = decoder_thread.join();
-    stored.map_err(|e| e.to_string())
+    stored.map(|_| ()).map_err(|e| e.to_string())
 }
 
 /// What a snapshot is made of besides the session itself.

@@ -34,6 +34,7 @@ pub(super) struct Inner {
     pub motion_tests: sled::Tree,
     pub task_trials: sled::Tree,
     pub demonstrations: sled::Tree,
+    pub questionnaires: sled::Tree,
     /// Serialises writes that read before they write (next ids, duplicate checks). Other
     /// processes are kept out by sled's file lock, so an in-process lock is enough.
     write_lock: Mutex<()>,
@@ -126,6 +127,7 @@ impl Store {
             motion_tests: open(tree::MOTION_TESTS)?,
             task_trials: open(tree::TASK_TRIALS)?,
             demonstrations: open(tree::DEMONSTRATIONS)?,
+            questionnaires: open(tree::QUESTIONNAIRES)?,
             write_lock: Mutex::new(()),
             db,
             path,

@@ -2,8 +2,8 @@
 //!
 //! One sled database (a folder, `myoteleop.db` in the data directory) holds users, study days,
 //! collection sessions with their trials and kept heatmap windows, recalibration events, donning
-//! checks, vocabulary decisions, trained models, Motion Test results, robot task trials and teleoperation demonstrations (learned mode switching); a later issue
-//! adds questionnaires to a tree reserved for them now. Raw recordings (`.rhd`) stay outside, in
+//! checks, vocabulary decisions, trained models, Motion Test results, robot task trials, teleoperation demonstrations (learned mode switching) and the SUS /
+//! NASA-TLX questionnaires answered after task trials. Raw recordings (`.rhd`) stay outside, in
 //! the data directory's `recordings/`; sessions refer to them by relative path.
 //!
 //! Guarantees the rest of the program builds on:
@@ -25,6 +25,7 @@ pub mod error;
 pub mod export;
 mod models;
 mod motion_tests;
+mod questionnaires;
 pub mod records;
 pub mod schema;
 mod sessions;
@@ -38,6 +39,7 @@ pub use error::StoreError;
 pub use export::{ExportSummary, export_user};
 pub use models::{ModelMetrics, ModelRecord, Normalisation, NormalisationSource, TrainingScope};
 pub use motion_tests::{GestureMotionResult, MotionTestRecord, MotionTestTotals};
+pub use questionnaires::{QuestionnaireRecord, Respondent};
 pub use records::{
     CollectionSession, Day, DonningRecord, EffortBand, Heatmap, ModelId, Phase, RecalibrationEvent,
     RecalibrationReason, SessionId, SessionKind, SessionStatus, Trial, User, validate_user_id,

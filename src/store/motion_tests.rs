@@ -113,7 +113,7 @@ impl MotionTestRecord {
 
 impl Store {
     /// Stores a Motion Test (after the user's others of that day). Durable on return.
-    pub fn add_motion_test(&self, t: &MotionTestRecord) -> Result<(), StoreError> {
+    pub fn add_motion_test(&self, t: &MotionTestRecord) -> Result<u32, StoreError> {
         for r in &t.results {
             if !(0.0..=1.0).contains(&r.realtime_accuracy) {
                 return Err(StoreError::Invalid(format!(

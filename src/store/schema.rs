@@ -26,7 +26,7 @@
 //! | `motion_tests` | user `\0` date `\0` seq u32 BE | postcard `MotionTestRecord` (per arm and gesture: selection / completion time, completed, real-time accuracy; totals; classifier, stability parameters, timeout) |
 //! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop) |
 //! | `demonstrations` *(v2)* | user `\0` task `\0` index u32 BE | postcard `Demonstration` (paper 000: end-effector and goal poses over time, the user's mode class) |
-//! | `questionnaires` *(reserved)* | user `\0` date `\0` seq u32 BE | SUS / NASA-TLX answers |
+//! | `questionnaires` | user `\0` date `\0` seq u32 BE | postcard `QuestionnaireRecord` (SUS / NASA-TLX after a task trial) |
 //!
 //! Reserved trees are created empty at v1 (with their `meta` entry) so later issues add
 //! records without a migration; their value formats are fixed by those issues.
@@ -206,8 +206,8 @@ pub const TREES: &[TreeSpec] = &[
     spec(
         tree::QUESTIONNAIRES,
         "user \\0 YYYY-MM-DD \\0 seq u32be",
-        "questionnaire answers",
-        true,
+        "postcard QuestionnaireRecord",
+        false,
     ),
     spec_since(
         tree::DEMONSTRATIONS,

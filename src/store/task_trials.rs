@@ -70,8 +70,9 @@ pub struct TaskTrialRecord {
 }
 
 impl Store {
-    /// Appends a task trial to its day.
-    pub fn add_task_trial(&self, t: &TaskTrialRecord) -> Result<(), StoreError> {
+    /// Appends a task trial to its day; returns its seq within the day (questionnaires refer
+    /// to it).
+    pub fn add_task_trial(&self, t: &TaskTrialRecord) -> Result<u32, StoreError> {
         for (field, v) in [
             ("time_s", t.time_s),
             ("switching_time_s", t.switching_time_s),

@@ -118,7 +118,7 @@ impl Store {
     }
 
     /// Logs a recalibration (after the user's others of that day).
-    pub fn add_recalibration(&self, e: &RecalibrationEvent) -> Result<(), StoreError> {
+    pub fn add_recalibration(&self, e: &RecalibrationEvent) -> Result<u32, StoreError> {
         self.append_per_day(
             &self.inner.recalibrations,
             "recalibration",
@@ -144,7 +144,7 @@ impl Store {
     }
 
     /// Records a donning check (after the user's others of that day).
-    pub fn add_donning(&self, d: &DonningRecord) -> Result<(), StoreError> {
+    pub fn add_donning(&self, d: &DonningRecord) -> Result<u32, StoreError> {
         self.append_per_day(&self.inner.donnings, "donning", &d.user, d.date, d)
     }
 
@@ -165,7 +165,7 @@ impl Store {
         user: &str,
         date: NaiveDate,
         record: &T,
-    ) -> Result<(), StoreError> {
+    ) -> Result<u32, StoreError> {
         schema::check_date(date)?;
         let value = schema::encode(what, record)?;
         let _g = self.lock();
@@ -173,7 +173,8 @@ impl Store {
         let seq = self.next_seq(tree, user, date)?;
         tree.insert(schema::user_day_seq_key(user, date, seq), value)
             .map_err(|e| self.db_err(e))?;
-        self.sync()
+        self.sync()?;
+        Ok(seq)
     }
 
     /// A per-day log's records of one user (one day, or all), in date then seq order.

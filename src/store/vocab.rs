@@ -122,7 +122,7 @@ impl ScreeningWindows {
 
 impl Store {
     /// Records a vocabulary decision (after the user's others of that day), durably.
-    pub fn add_vocab_decision(&self, d: &VocabDecision) -> Result<(), StoreError> {
+    pub fn add_vocab_decision(&self, d: &VocabDecision) -> Result<u32, StoreError> {
         d.validate()?;
         self.append_per_day(
             &self.inner.vocab_decisions,

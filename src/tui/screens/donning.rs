@@ -192,10 +192,11 @@ impl DonningScreen {
             passed,
             override_reason,
         };
-        match ctx
-            .store()
-            .and_then(|s| s.add_donning(&record).map_err(|e| e.to_string()))
-        {
+        match ctx.store().and_then(|s| {
+            s.add_donning(&record)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }) {
             Ok(()) => {
                 self.saved = true;
                 self.message = Some(("donning saved; Esc returns to today".into(), true));

@@ -283,7 +283,7 @@ impl LiveScreen {
                 self.snapshot = Some(s);
             }
             LiveUpdate::Control(_) => {}
-            LiveUpdate::Ended(r) => {
+            LiveUpdate::Ended(r, _) => {
                 self.runner = None;
                 self.stage = Stage::Ended(r);
             }
