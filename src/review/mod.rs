@@ -2,3 +2,4 @@
 //! and their scoring (the statistics and figures of the study's review build on these).
 
 pub mod questionnaire;
+pub mod statistics;
