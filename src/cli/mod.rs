@@ -13,6 +13,7 @@ mod modeswitch;
 mod motion_test;
 mod process;
 mod simulate;
+mod study;
 pub mod train;
 mod user;
 mod vocab;
@@ -90,6 +91,10 @@ pub enum Command {
     /// Build the home's occupancy map from the simulation, save it (ROS map_server format)
     /// with the room goals, and print the grid and rooms.
     Map(map::MapArgs),
+    /// The twelve-day deployment in silico: a simulated participant goes through the paper's
+    /// days (calibration, training, Motion Tests, task trials, recalibrations, questionnaires)
+    /// with the real program; everything is stored as a real user's data would be.
+    Study(study::StudyArgs),
 }
 
 /// Mains frequency: 60 Hz (Americas) or 50 Hz (most other countries).
@@ -180,6 +185,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Modeswitch(c)) => modeswitch::run(&c, paths),
         Some(Command::Bench(c)) => bench::run(&c),
         Some(Command::Map(a)) => map::run(&a, paths),
+        Some(Command::Study(a)) => study::run(&a, paths),
     }
 }
 

@@ -3,6 +3,7 @@
 //! collection. Engines take time as an input (`now`, from the stream's sample clock or a test),
 //! never read a clock themselves, so a whole session is tested in microseconds.
 
+pub mod builtin;
 pub mod cue;
 pub mod definition;
 pub mod donning;

@@ -3,7 +3,7 @@
 //! the event channel their background threads report into.
 
 use std::fmt;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc::SyncSender;
 
 use chrono::NaiveDate;
@@ -17,33 +17,21 @@ use crate::store::{Store, User};
 use crate::tui::event::AppEvent;
 use crate::tui::source::SourceSpec;
 
-/// The MVC protocol, built in so the TUI works without the repository.
-pub const MVC_TOML: &str = include_str!("../../sessions/mvc.toml");
-/// The daily collection protocol, built in.
-pub const COLLECTION_TOML: &str = include_str!("../../sessions/daily-calibration.toml");
-
-/// The vocabulary screening protocol, built in.
-pub const SCREENING_TOML: &str = include_str!("../../sessions/screening.toml");
+pub use crate::protocol::builtin::{COLLECTION_TOML, MVC_TOML, SCREENING_TOML};
 
 /// The built-in screening protocol (every catalog gesture on both arms).
 pub fn builtin_screening() -> Protocol {
-    Protocol::parse(Path::new("sessions/screening.toml"), SCREENING_TOML)
-        .unwrap_or_else(|e| panic!("built-in sessions/screening.toml is invalid: {e}"))
+    crate::protocol::builtin::screening()
 }
 
 /// The built-in MVC protocol.
 pub fn builtin_mvc() -> Protocol {
-    Protocol::parse(Path::new("sessions/mvc.toml"), MVC_TOML)
-        .unwrap_or_else(|e| panic!("built-in sessions/mvc.toml is invalid: {e}"))
+    crate::protocol::builtin::mvc()
 }
 
 /// The built-in daily collection protocol.
 pub fn builtin_collection() -> Protocol {
-    Protocol::parse(
-        Path::new("sessions/daily-calibration.toml"),
-        COLLECTION_TOML,
-    )
-    .unwrap_or_else(|e| panic!("built-in sessions/daily-calibration.toml is invalid: {e}"))
+    crate::protocol::builtin::collection()
 }
 
 /// How the calibration screens are set up.

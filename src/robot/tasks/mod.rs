@@ -17,7 +17,7 @@ pub use plan::{
 };
 
 /// The tasks, named in kebab case.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TaskId {
     DrinkFromCup,

@@ -1,0 +1,764 @@
+//! The twelve-day deployment in silico: the simulated participant goes through the paper's
+//! days with the real program — sessions, training, Motion Tests and task trials run through
+//! the same runners as the CLI and the TUI (simulated EMG → filters → CNN → decoder → robot),
+//! and everything lands in the store as a real user's data would.
+//!
+//! A day ([`day_plan`]): the sleeves are donned ([`Wear`]); MVC; two daily collection
+//! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
+//! "today" scope) and a Motion Test; then the day's task trials. After each trial the
+//! researcher checks online control with a Motion Test; when its mean real-time accuracy is
+//! below [`StudyConfig::recalibrate_below`] they recalibrate — log the reason (sleeve shift if
+//! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
+//! re-collection of the gestures the test found weakest, retrain on the whole day and check
+//! again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
+//! similarity analysis of day 5's data is stored as the decision (overridden, with the reason,
+//! where it differs from the standardized configuration the mode mapping is built for).
+//! Between days the participant practises ([`Skill`]) and fatigue resets.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, mpsc};
+use std::time::Instant;
+
+use chrono::NaiveDate;
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::outcome::{DayOutcome, DayTiming, StudyOutcome, Summary, TaskOutcome};
+use super::practice::Skill;
+use super::schedule::{DayPlan, PlannedTask, day_plan};
+use super::wear::Wear;
+use super::workload::{Experience, Load, answer};
+use crate::autonomy::navigate::home_map_dir;
+use crate::clock::{ManualClock, ScaledClock};
+use crate::control::MotionSpeeds;
+use crate::gesture::Gesture;
+use crate::learn::dataset::is_training_session;
+use crate::learn::job::{DayReport, TrainRequest, run_training};
+use crate::learn::training::{TrainConfig, TrainEvent};
+use crate::learn::vocabulary::{Analysis, DecisionContext, evaluate_override};
+use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
+use crate::live::{LiveRunner, LiveSetup, LiveUpdate, TimeBase};
+use crate::paths::DataPaths;
+use crate::profile::ProfileTemplate;
+use crate::protocol::Protocol;
+use crate::protocol::builtin;
+use crate::protocol::motion_runner::{MotionRunner, MotionSetup, MotionUpdate};
+use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
+use crate::robot::tasks::{Task, TaskId};
+use crate::signal::acquisition::AcquisitionConfig;
+use crate::signal::prefetch::Prefetched;
+use crate::signal::sim::{SimControl, SimulatedSleeves, day_config};
+use crate::signal::{Arm, SignalSource};
+use crate::store::{
+    Day, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason,
+    Respondent, ScreeningWindows, SessionStatus, Store, StoreError, TaskTrialRecord,
+    TrainingScope, User,
+};
+
+/// How the simulated study runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyConfig {
+    /// The participant's id in the store.
+    pub user: String,
+    /// The last study day (1-based).
+    pub days: u32,
+    /// The first study day run (1 for the whole study; tests start later to reach a phase
+    /// change quickly — the days before are not simulated).
+    pub first_day: u32,
+    /// The participant (anatomy, sleeves) and every random draw of the study.
+    pub seed: u64,
+    /// Study day 1.
+    pub start: NaiveDate,
+    /// Daily collection sessions before the first training of a day (the paper: 2–6 a day,
+    /// counting re-collections).
+    pub collection_sessions: u32,
+    /// A Motion Test below this mean real-time accuracy (0–1) makes the researcher recalibrate.
+    pub recalibrate_below: f64,
+    /// At most this many recalibrations a day (the day's time is limited).
+    pub max_recalibrations: u32,
+    /// Task trials end unfinished after this long, s (the paper's longest task took 754 s).
+    pub task_time_limit_s: f64,
+    /// Cores for training (1 or 2).
+    pub train_threads: usize,
+    /// The calibration protocols (the shipped ones; tests shorten them).
+    pub protocols: StudyProtocols,
+}
+
+/// The protocols a study day runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyProtocols {
+    pub mvc: Protocol,
+    pub collection: Protocol,
+    pub targeted: Protocol,
+}
+
+impl Default for StudyProtocols {
+    /// The shipped `sessions/` files.
+    fn default() -> Self {
+        StudyProtocols {
+            mvc: builtin::mvc(),
+            collection: builtin::collection(),
+            targeted: builtin::targeted(),
+        }
+    }
+}
+
+impl StudyConfig {
+    /// The paper's deployment for participant `seed`.
+    pub fn paper(user: &str, seed: u64, start: NaiveDate) -> Self {
+        StudyConfig {
+            user: user.to_string(),
+            days: super::schedule::PAPER_DAYS,
+            first_day: 1,
+            seed,
+            start,
+            collection_sessions: 2,
+            recalibrate_below: 0.85,
+            max_recalibrations: 4,
+            task_time_limit_s: 600.0,
+            train_threads: 2,
+            protocols: StudyProtocols::default(),
+        }
+    }
+}
+
+/// Why a study stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("user '{0}' already exists in this database: a simulated study needs a new user id or a fresh --db")]
+    UserExists(String),
+    #[error("invalid study setting: {0}")]
+    Config(String),
+    #[error("day {day}, {what}: {reason}")]
+    Step {
+        day: u32,
+        what: String,
+        reason: String,
+    },
+}
+
+/// Progress of a study, for a progress line.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StudyEvent {
+    /// Day `day` of `days` begins.
+    Day { day: u32, days: u32, date: NaiveDate },
+    /// A step of the day begins (`"collection session 2"`, `"task drink-from-cup (align)"`).
+    Step { day: u32, what: String },
+    /// Training progress of one arm.
+    Training { day: u32, arm: Arm, fraction: f64 },
+    /// The day is done.
+    DayDone(Box<DayOutcome>),
+}
+
+/// Mains frequency of the simulated home.
+const MAINS_HZ: f64 = 60.0;
+/// Setting up a task between trials, s of wear.
+const TASK_SETUP_S: f64 = 120.0;
+/// Share of a task trial spent contracting (the rest is rest between attempts), for fatigue.
+const TRIAL_CONTRACTION_SHARE: f64 = 0.5;
+
+/// Runs the study (module docs), storing everything; `on` hears progress.
+pub fn run_study(
+    store: &Store,
+    paths: &DataPaths,
+    cfg: &StudyConfig,
+    on: &mut dyn FnMut(StudyEvent),
+) -> Result<StudyOutcome, StudyError> {
+    if cfg.days == 0 || cfg.days > 60 {
+        return Err(StudyError::Config(format!(
+            "days = {}: must be 1 to 60",
+            cfg.days
+        )));
+    }
+    if cfg.first_day == 0 || cfg.first_day > cfg.days {
+        return Err(StudyError::Config(format!(
+            "first day = {}: must be 1 to the last day ({})",
+            cfg.first_day, cfg.days
+        )));
+    }
+    if !(1..=2).contains(&cfg.train_threads) {
+        return Err(StudyError::Config(format!(
+            "train threads = {}: must be 1 or 2",
+            cfg.train_threads
+        )));
+    }
+    if store.user(&cfg.user)?.is_some() {
+        return Err(StudyError::UserExists(cfg.user.clone()));
+    }
+    let template = builtin_template("exploratory")?;
+    let user = User::from_template(&cfg.user, "simulated participant", &template, now_utc())?;
+    store.create_user(&user)?;
+    let mut study = Study {
+        store,
+        paths,
+        cfg,
+        skill: Skill::default(),
+        rng: Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x57_0d1e),
+        seeds: 0,
+        wear: Wear::don(crate::signal::sim::Donning::nominal(), cfg.seed),
+        day: 0,
+    };
+    let mut days = Vec::new();
+    for day in cfg.first_day..=cfg.days {
+        let date = cfg.start + chrono::Days::new(day as u64 - 1);
+        on(StudyEvent::Day {
+            day,
+            days: cfg.days,
+            date,
+        });
+        let outcome = study.run_day(day_plan(day), date, on)?;
+        on(StudyEvent::DayDone(Box::new(outcome.clone())));
+        days.push(outcome);
+    }
+    let summary = Summary::of(&days);
+    Ok(StudyOutcome {
+        user: cfg.user.clone(),
+        seed: cfg.seed,
+        days,
+        summary,
+    })
+}
+
+fn builtin_template(name: &str) -> Result<ProfileTemplate, StudyError> {
+    ProfileTemplate::builtin(name)
+        .ok_or_else(|| StudyError::Config(format!("built-in profile '{name}' is missing")))
+}
+
+fn now_utc() -> String {
+    chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true)
+}
+
+struct Study<'a> {
+    store: &'a Store,
+    paths: &'a DataPaths,
+    cfg: &'a StudyConfig,
+    skill: Skill,
+    rng: Xoshiro256PlusPlus,
+    /// Activities started so far: each gets its own noise seed.
+    seeds: u64,
+    wear: Wear,
+    day: u32,
+}
+
+impl Study<'_> {
+    fn step_err(&self, what: &str) -> impl Fn(String) -> StudyError + '_ {
+        let day = self.day;
+        let what = what.to_string();
+        move |reason| StudyError::Step {
+            day,
+            what: what.clone(),
+            reason,
+        }
+    }
+
+    fn next_seed(&mut self) -> u64 {
+        self.seeds += 1;
+        self.cfg
+            .seed
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            .wrapping_add(self.seeds)
+    }
+
+    fn run_day(
+        &mut self,
+        plan: DayPlan,
+        date: NaiveDate,
+        on: &mut dyn FnMut(StudyEvent),
+    ) -> Result<DayOutcome, StudyError> {
+        let started = Instant::now();
+        self.day = plan.day;
+        let mut timing = DayTiming::default();
+        self.store.put_day(
+            &self.cfg.user,
+            &Day {
+                date,
+                phase: plan.phase,
+                notes: format!("simulated study day {} (seed {})", plan.day, self.cfg.seed),
+            },
+        )?;
+        if plan.phase == Phase::Standardized && self.is_exploratory_vocabulary()? {
+            on(StudyEvent::Step {
+                day: plan.day,
+                what: "reducing the right hand's vocabulary to three gestures".into(),
+            });
+            self.reduce_right_vocabulary(date)?;
+        }
+        self.skill.new_day();
+        let day_seed = self.next_seed();
+        self.wear = Wear::don(day_config(self.cfg.seed, date, MAINS_HZ).donning, day_seed);
+
+        // morning calibration
+        let t = Instant::now();
+        on(StudyEvent::Step {
+            day: plan.day,
+            what: "MVC".into(),
+        });
+        self.session(date, self.cfg.protocols.mvc.clone(), BTreeMap::new())?;
+        for n in 1..=self.cfg.collection_sessions {
+            on(StudyEvent::Step {
+                day: plan.day,
+                what: format!("collection session {n} of {}", self.cfg.collection_sessions),
+            });
+            self.session(date, self.cfg.protocols.collection.clone(), BTreeMap::new())?;
+        }
+        timing.collection_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let first = self.train(date, on)?;
+        timing.training_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut check = self.motion_test(date)?;
+        timing.motion_tests_s += t.elapsed().as_secs_f64();
+        let mut motion_acc = vec![check.totals.mean_realtime_accuracy];
+
+        let accuracy = |arm: Arm| {
+            first
+                .arms
+                .iter()
+                .find(|a| a.arm == arm)
+                .map(|a| f64::from(a.metrics.test_accuracy))
+        };
+        let windows = first
+            .arms
+            .first()
+            .map_or(0, |a| a.windows_per_class.iter().sum());
+        let mut reasons = Vec::new();
+        let mut sessions = self.cfg.collection_sessions;
+        let mut tasks = Vec::new();
+        for planned in &plan.tasks {
+            let t = Instant::now();
+            self.wear.wear(TASK_SETUP_S);
+            on(StudyEvent::Step {
+                day: plan.day,
+                what: format!("task {} ({})", planned.task.name(), planned.condition),
+            });
+            let (trial, seq) = self.task_trial(date, planned)?;
+            let questionnaire = self.questionnaire(&plan, planned, &trial, seq)?;
+            tasks.push(TaskOutcome {
+                name: trial.task.clone(),
+                condition: trial.autonomy,
+                time_s: trial.time_s,
+                completed: trial.completed,
+                mode_switches: trial.mode_switches,
+                collisions: trial.collisions,
+                sus: questionnaire.map(|q| q.0),
+                tlx_median: questionnaire.map(|q| q.1),
+            });
+            timing.tasks_s += t.elapsed().as_secs_f64();
+            // the researcher's check of online control
+            let t = Instant::now();
+            check = self.motion_test(date)?;
+            motion_acc.push(check.totals.mean_realtime_accuracy);
+            timing.motion_tests_s += t.elapsed().as_secs_f64();
+            if check.totals.mean_realtime_accuracy < self.cfg.recalibrate_below
+                && (reasons.len() as u32) < self.cfg.max_recalibrations
+            {
+                let reason = self.reason();
+                reasons.push(reason);
+                on(StudyEvent::Step {
+                    day: plan.day,
+                    what: format!("recalibration ({reason:?})"),
+                });
+                self.store.add_recalibration(&RecalibrationEvent {
+                    user: self.cfg.user.clone(),
+                    date,
+                    at_utc: now_utc(),
+                    reason,
+                    note: format!(
+                        "Motion Test mean real-time accuracy {:.0} % after {}",
+                        100.0 * check.totals.mean_realtime_accuracy,
+                        planned.task.name()
+                    ),
+                })?;
+                let t = Instant::now();
+                self.session(date, self.cfg.protocols.targeted.clone(), check.online_accuracy())?;
+                sessions += 1;
+                timing.collection_s += t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                self.train(date, on)?;
+                timing.training_s += t.elapsed().as_secs_f64();
+                self.wear.calibrated();
+                let t = Instant::now();
+                check = self.motion_test(date)?;
+                motion_acc.push(check.totals.mean_realtime_accuracy);
+                timing.motion_tests_s += t.elapsed().as_secs_f64();
+            }
+        }
+        let user = self.user()?;
+        let size = |arm: Arm| user.vocabulary.get(&arm).map_or(0, Vec::len);
+        timing.total_s = started.elapsed().as_secs_f64();
+        Ok(DayOutcome {
+            day: plan.day,
+            date,
+            phase: plan.phase,
+            left_test_accuracy: accuracy(Arm::Left),
+            right_test_accuracy: accuracy(Arm::Right),
+            left_vocabulary_size: size(Arm::Left),
+            right_vocabulary_size: size(Arm::Right),
+            recalibrations: reasons.len() as u32,
+            recalibration_reasons: reasons,
+            collection_sessions: sessions,
+            windows_per_arm: windows,
+            motion_test_accuracy: motion_acc,
+            tasks,
+            timing,
+        })
+    }
+
+    fn user(&self) -> Result<User, StudyError> {
+        self.store
+            .user(&self.cfg.user)?
+            .ok_or_else(|| StudyError::Config(format!("user '{}' vanished", self.cfg.user)))
+    }
+
+    fn is_exploratory_vocabulary(&self) -> Result<bool, StudyError> {
+        Ok(self
+            .user()?
+            .vocabulary
+            .get(&Arm::Right)
+            .is_some_and(|v| v.len() > 3))
+    }
+
+    /// What the researcher sees as the cause of degraded control.
+    fn reason(&self) -> RecalibrationReason {
+        if self.wear.shifts > 0 {
+            RecalibrationReason::SleeveShift
+        } else if self.wear.impedance_changes > 0 {
+            RecalibrationReason::Impedance
+        } else if self.skill.fatigue() > 0.5 {
+            RecalibrationReason::Fatigue
+        } else {
+            RecalibrationReason::Other
+        }
+    }
+
+    /// The simulated sleeves as worn now, with a fresh noise seed, the participant as tired as
+    /// they are now.
+    fn sleeves(&mut self, date: NaiveDate) -> Result<(Box<dyn SignalSource>, SimControl), String> {
+        let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
+        cfg.donning = self.wear.donning.clone();
+        cfg.seed = self.next_seed();
+        self.skill.tire(&mut cfg.participant);
+        let s = SimulatedSleeves::new(cfg).map_err(|e| e.to_string())?;
+        let control = s.control();
+        let s = Prefetched::new(Box::new(s), 160).map_err(|e| e.to_string())?;
+        Ok((Box::new(s), control))
+    }
+
+    fn acquisition() -> AcquisitionConfig {
+        AcquisitionConfig {
+            mains_hz: Some(MAINS_HZ),
+            drop_backlog: false,
+            ..AcquisitionConfig::default()
+        }
+    }
+
+    /// One calibration session through the session runner, as fast as the machine allows.
+    fn session(
+        &mut self,
+        date: NaiveDate,
+        protocol: Protocol,
+        online_accuracy: BTreeMap<Gesture, f64>,
+    ) -> Result<(), StudyError> {
+        let what = format!("{} session", protocol.name);
+        let (source, control) = self.sleeves(date).map_err(self.step_err(&what))?;
+        let seed = self.next_seed();
+        let follower = self.skill.follower(seed);
+        let (tx, rx) = mpsc::channel();
+        let runner = SessionRunner::start(
+            RunnerSetup {
+                store: self.store.clone(),
+                paths: self.paths.clone(),
+                user: self.cfg.user.clone(),
+                protocol: protocol.clone(),
+                date,
+                resume: false,
+                source,
+                sim: Some((control, follower)),
+                clock: Arc::new(ScaledClock::new(1000.0)),
+                acquisition: Self::acquisition(),
+                auto_redo: true,
+                online_accuracy,
+                record_raw: false,
+            },
+            move |u| match u {
+                RunnerUpdate::Ended { .. } | RunnerUpdate::Failed(_) => tx.send(u).is_ok(),
+                _ => true,
+            },
+        )
+        .map_err(|e| self.step_err(&what)(e.to_string()))?;
+        let mut outcome = Err("the session ended without a result".to_string());
+        for u in rx.iter() {
+            match u {
+                RunnerUpdate::Ended { session, trials } => {
+                    outcome = if session.status == SessionStatus::Completed {
+                        Ok(trials)
+                    } else {
+                        Err(format!("the session stopped {:?}", session.status))
+                    }
+                }
+                RunnerUpdate::Failed(e) => outcome = Err(e),
+                _ => {}
+            }
+        }
+        runner.join();
+        let trials = outcome.map_err(self.step_err(&what))?;
+        // wear and contraction: every trial's cue, hold and rest; the holds contract
+        self.wear.wear(trials as f64 * protocol.trial_s());
+        self.skill.contract(trials as f64 * protocol.timing.hold_s);
+        Ok(())
+    }
+
+    /// The day's models from all of today's collection sessions, activated.
+    fn train(
+        &mut self,
+        date: NaiveDate,
+        on: &mut dyn FnMut(StudyEvent),
+    ) -> Result<DayReport, StudyError> {
+        let day = self.day;
+        let req = TrainRequest {
+            user: self.cfg.user.clone(),
+            date,
+            scopes: vec![TrainingScope::Today],
+            arms: Vec::new(),
+            config: TrainConfig {
+                threads: self.cfg.train_threads,
+                seed: self.next_seed(),
+                ..TrainConfig::default()
+            },
+            activate: true,
+        };
+        let mut last = BTreeMap::new();
+        let report = run_training(
+            self.store,
+            &req,
+            &AtomicBool::new(false),
+            &mut |e: TrainEvent| {
+                if let TrainEvent::Progress(progress) = e {
+                    let (arm, f) = (progress.arm, progress.fraction());
+                    // a tenth at a time is enough for a progress line
+                    let bucket = (f * 10.0) as u32;
+                    if last.insert(arm, bucket) != Some(bucket) {
+                        on(StudyEvent::Training {
+                            day,
+                            arm,
+                            fraction: f,
+                        });
+                    }
+                }
+            },
+            &mut |_| {},
+        )
+        .map_err(|e| self.step_err("training")(e.to_string()))?;
+        // training a day's models takes the clinic about a minute of the sleeves' wear
+        self.wear.wear(60.0);
+        Ok(report)
+    }
+
+    /// A Motion Test with the active models.
+    fn motion_test(&mut self, date: NaiveDate) -> Result<MotionTestRecord, StudyError> {
+        let what = "Motion Test";
+        let classifiers = build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
+            .map_err(|e| self.step_err(what)(e.to_string()))?;
+        let (source, control) = self.sleeves(date).map_err(self.step_err(what))?;
+        let seed = self.next_seed();
+        let follower = self.skill.follower(seed);
+        let config = MotionTestConfig::default();
+        let (tx, rx) = mpsc::channel();
+        let runner = MotionRunner::start(
+            MotionSetup {
+                store: self.store.clone(),
+                user: self.cfg.user.clone(),
+                date,
+                source,
+                sim: Some((control, follower)),
+                clock: Arc::new(ScaledClock::new(1000.0)),
+                acquisition: Self::acquisition(),
+                classifiers,
+                config,
+            },
+            move |u| match u {
+                MotionUpdate::Live { .. } => true,
+                other => tx.send(other).is_ok(),
+            },
+        )
+        .map_err(|e| self.step_err(what)(e.to_string()))?;
+        let mut outcome = Err("the Motion Test ended without a result".to_string());
+        for u in rx.iter() {
+            match u {
+                MotionUpdate::Ended { record } => outcome = Ok(record),
+                MotionUpdate::Failed(e) => outcome = Err(e),
+                MotionUpdate::Cancelled { .. } => outcome = Err("cancelled".into()),
+                _ => {}
+            }
+        }
+        runner.join();
+        let record = outcome.map_err(self.step_err(what))?;
+        let tested_s: f64 = record
+            .results
+            .iter()
+            .map(|r| (config.prepare_ms + r.completion_time_ms.unwrap_or(config.timeout_ms)) / 1000.0)
+            .sum();
+        self.wear.wear(tested_s);
+        self.skill
+            .contract(tested_s - record.results.len() as f64 * config.prepare_ms / 1000.0);
+        Ok(record)
+    }
+
+    /// One task trial, piloted by the participant as practised as they are now.
+    fn task_trial(
+        &mut self,
+        date: NaiveDate,
+        planned: &PlannedTask,
+    ) -> Result<(TaskTrialRecord, u32), StudyError> {
+        let what = format!("task {}", planned.task.name());
+        let classifiers = build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
+            .map_err(|e| self.step_err(&what)(e.to_string()))?;
+        let (source, control) = self.sleeves(date).map_err(self.step_err(&what))?;
+        let seed = self.next_seed();
+        let pilot = self.skill.pilot(planned.task, seed, &mut self.rng);
+        let (tx, rx) = mpsc::channel();
+        let runner = LiveRunner::start(
+            LiveSetup {
+                store: self.store.clone(),
+                user: self.cfg.user.clone(),
+                date,
+                source,
+                pilot: Some((control, pilot)),
+                clock: Arc::new(ManualClock::new()),
+                time: TimeBase::Lockstep,
+                acquisition: Self::acquisition(),
+                classifiers,
+                task: Task::new(planned.task, seed),
+                time_limit_s: self.cfg.task_time_limit_s,
+                speeds: MotionSpeeds::default(),
+                autonomy: planned.condition,
+                maps_dir: Some(home_map_dir(&self.paths.data_dir)),
+                snapshot_hz: 0.0,
+                cameras: None,
+            },
+            move |u| match u {
+                LiveUpdate::Ended(..) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+                _ => true,
+            },
+        )
+        .map_err(|e| self.step_err(&what)(e.to_string()))?;
+        let mut outcome = Err("the trial ended without a record".to_string());
+        for u in rx.iter() {
+            match u {
+                LiveUpdate::Ended(r, seq) => outcome = Ok((*r, seq)),
+                LiveUpdate::Failed(e) => outcome = Err(e),
+                _ => {}
+            }
+        }
+        runner.join();
+        let (trial, seq) = outcome.map_err(self.step_err(&what))?;
+        self.wear.wear(trial.time_s);
+        self.skill.contract(TRIAL_CONTRACTION_SHARE * trial.time_s);
+        self.skill.practised(planned.task);
+        Ok((trial, seq))
+    }
+
+    /// SUS and TLX after every cup trial of the standardized phase (the paper's Fig. 10):
+    /// (SUS score, TLX median).
+    fn questionnaire(
+        &mut self,
+        plan: &DayPlan,
+        planned: &PlannedTask,
+        trial: &TaskTrialRecord,
+        seq: u32,
+    ) -> Result<Option<(f64, f64)>, StudyError> {
+        if plan.phase != Phase::Standardized || planned.task != TaskId::DrinkFromCup {
+            return Ok(None);
+        }
+        let load = Load::of(
+            trial,
+            Experience {
+                fatigue: self.skill.fatigue(),
+                // this trial was already counted as practice
+                practice_trials: self.skill.task_trials.saturating_sub(1),
+            },
+        );
+        let (sus, tlx) = answer(&load, &mut self.rng);
+        self.store.add_questionnaire(&QuestionnaireRecord {
+            user: self.cfg.user.clone(),
+            date: trial.date,
+            at_utc: now_utc(),
+            task_trial_seq: Some(seq),
+            task: trial.task.clone(),
+            autonomy: trial.autonomy,
+            respondent: Respondent::Simulated,
+            sus: Some(sus),
+            tlx: Some(tlx),
+        })?;
+        Ok(Some((sus.score(), tlx.median())))
+    }
+
+    /// Day 6: three gestures on the right, from the cosine-similarity analysis of the
+    /// exploratory phase's last day, and the standardized configuration's mode mapping.
+    fn reduce_right_vocabulary(&mut self, date: NaiveDate) -> Result<(), StudyError> {
+        let err = self.step_err("vocabulary reduction");
+        let last_day = self
+            .store
+            .sessions(&self.cfg.user, None)?
+            .iter()
+            .filter(|s| is_training_session(s.kind) && s.date < date)
+            .map(|s| s.date)
+            .max()
+            .ok_or_else(|| err("no exploratory collection data to choose from".into()))?;
+        let mut data = ScreeningWindows {
+            date: last_day,
+            sessions: Vec::new(),
+            trials: Vec::new(),
+        };
+        for s in self.store.sessions(&self.cfg.user, Some(last_day))? {
+            if !is_training_session(s.kind) {
+                continue;
+            }
+            data.sessions.push(s.id);
+            for t in self.store.trials(s.id)? {
+                let w = self.store.trial_windows(s.id, t.index)?;
+                data.trials.push((t, w));
+            }
+        }
+        let analysis = Analysis::new(data.pairs(Arm::Right), 3).map_err(|e| err(e.to_string()))?;
+        let standardized = builtin_template("study-participant")?;
+        let target = standardized
+            .vocabulary
+            .get(&Arm::Right)
+            .cloned()
+            .ok_or_else(|| err("the standardized profile has no right-hand vocabulary".into()))?;
+        let (chosen, reason) = if analysis.choice.gestures == target {
+            (analysis.choice.clone(), None)
+        } else {
+            let c = evaluate_override(&analysis.means.gestures, &analysis.similarity, &target)
+                .map_err(|e| err(e.to_string()))?;
+            (
+                c,
+                Some(
+                    "the standardized phase's fixed configuration: its mode mapping is built on these gestures"
+                        .to_string(),
+                ),
+            )
+        };
+        let decision = analysis.decision(
+            DecisionContext {
+                user: self.cfg.user.clone(),
+                date: last_day,
+                arm: Arm::Right,
+                sessions: data.sessions.clone(),
+                at_utc: now_utc(),
+            },
+            &chosen,
+            reason,
+        );
+        self.store.add_vocab_decision(&decision)?;
+        let mut user = self.store.apply_vocab_decision(&decision)?;
+        user.mapping = standardized.mapping.clone();
+        user.vocabulary = standardized.vocabulary.clone();
+        self.store.update_user(&user)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,217 @@
+//! The simulated study end to end, on shortened protocols so it runs in CI: days 5–6 through
+//! the library (the exploratory → standardized change: the right hand's vocabulary reduced by
+//! a stored decision, questionnaires after the cup trial), and one day through the binary
+//! (the JSON the issue names, and a second run refused without losing the first).
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use chrono::NaiveDate;
+use myoteleop::gesture::Gesture;
+use myoteleop::paths::DataPaths;
+use myoteleop::protocol::{Protocol, builtin};
+use myoteleop::signal::Arm;
+use myoteleop::store::{Phase, Store};
+use myoteleop::study::{StudyConfig, StudyProtocols, run_study};
+use serde_json::Value;
+
+/// A shipped protocol's text with fewer sets and short phases (cue 0.5 s, hold 1.5 s keeping 1 s).
+fn shorten(text: &str) -> String {
+    text.replace("cue_s = 3.0", "cue_s = 0.5")
+        .replace("hold_s = 5.0", "hold_s = 1.5")
+        .replace("keep_s = 4.0", "keep_s = 1.0")
+        .replace("rest_s = 2.0", "rest_s = 0.5")
+        .replace("rest_s = 3.0", "rest_s = 0.5")
+        .replace("sets = 5", "sets = 2")
+        .replace("sets = 3", "sets = 1")
+}
+
+fn quick(name: &str, text: &str) -> Protocol {
+    Protocol::parse(Path::new(name), &shorten(text)).unwrap()
+}
+
+fn protocols() -> StudyProtocols {
+    StudyProtocols {
+        mvc: quick("mvc.toml", builtin::MVC_TOML),
+        collection: quick("daily-calibration.toml", builtin::COLLECTION_TOML),
+        targeted: quick("targeted-recollection.toml", builtin::TARGETED_TOML),
+    }
+}
+
+fn paths(dir: &Path) -> DataPaths {
+    DataPaths::resolve(Some(&dir.join("data").join("myoteleop.db"))).unwrap()
+}
+
+#[test]
+fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = paths(dir.path());
+    let store = Store::open(&paths.db).unwrap();
+    let start: NaiveDate = "2026-03-02".parse().unwrap();
+    let mut cfg = StudyConfig::paper("p-sim", 11, start);
+    cfg.first_day = 5;
+    cfg.days = 6;
+    cfg.collection_sessions = 1;
+    cfg.task_time_limit_s = 120.0;
+    cfg.protocols = protocols();
+    let mut events = 0;
+    let out = run_study(&store, &paths, &cfg, &mut |_| events += 1).unwrap();
+    assert!(events > 10);
+    assert_eq!(out.days.len(), 2);
+    let (d5, d6) = (&out.days[0], &out.days[1]);
+    assert_eq!((d5.day, d5.phase), (5, Phase::Exploratory));
+    assert_eq!((d6.day, d6.phase), (6, Phase::Standardized));
+    assert_eq!((d5.right_vocabulary_size, d6.right_vocabulary_size), (5, 3));
+    assert_eq!(d6.left_vocabulary_size, 5);
+    assert_eq!(d6.date, start + chrono::Days::new(5));
+
+    // the reduction is a stored decision from day 5's data, applied with the standardized mapping
+    let user = store.user("p-sim").unwrap().unwrap();
+    assert_eq!(
+        user.vocabulary[&Arm::Right],
+        vec![Gesture::Rest, Gesture::WristFlexion, Gesture::WristExtension]
+    );
+    let decisions = store.vocab_decisions("p-sim", None).unwrap();
+    assert_eq!(decisions.len(), 1);
+    assert_eq!((decisions[0].arm, decisions[0].size), (Arm::Right, 3));
+    assert_eq!(decisions[0].date, d5.date);
+    assert_eq!(decisions[0].candidates.len(), 5);
+    assert_eq!(decisions[0].overridden, decisions[0].override_reason.is_some());
+
+    // every planned task trial is stored with what the outcome says
+    for d in &out.days {
+        let stored = store.task_trials("p-sim", Some(d.date)).unwrap();
+        assert_eq!(stored.len(), d.tasks.len(), "day {}", d.day);
+        for (s, t) in stored.iter().zip(&d.tasks) {
+            assert_eq!((&s.task, s.autonomy, s.time_s), (&t.name, t.condition, t.time_s));
+            assert!(t.time_s > 0.0 && t.time_s <= 120.0 + 1.0);
+        }
+        let recal = store.recalibrations("p-sim", Some(d.date)).unwrap();
+        assert_eq!(recal.len() as u32, d.recalibrations);
+        assert_eq!(d.collection_sessions, 1 + d.recalibrations);
+        for a in [d.left_test_accuracy, d.right_test_accuracy] {
+            let a = a.unwrap();
+            assert!(a > 0.0 && a <= 1.0, "{a}");
+        }
+        // a Motion Test after training and after every trial, one more per recalibration
+        assert_eq!(
+            d.motion_test_accuracy.len(),
+            1 + d.tasks.len() + d.recalibrations as usize
+        );
+        assert_eq!(
+            store.motion_tests("p-sim", Some(d.date)).unwrap().len(),
+            d.motion_test_accuracy.len()
+        );
+    }
+    // the standardized cup trial was followed by SUS and TLX, linked to it
+    let q = store.questionnaires("p-sim", Some(d6.date)).unwrap();
+    assert_eq!(q.len(), 1);
+    let trials = store.task_trials("p-sim", Some(d6.date)).unwrap();
+    let linked = &trials[q[0].task_trial_seq.unwrap() as usize - 1];
+    assert_eq!(linked.task, "drink-from-cup");
+    assert_eq!(q[0].task, "drink-from-cup");
+    let cup = d6.tasks.iter().find(|t| t.name == "drink-from-cup").unwrap();
+    assert_eq!(cup.sus, Some(q[0].sus.unwrap().score()));
+    assert!(d5.tasks.iter().all(|t| t.sus.is_none()));
+    // the summary covers the one standardized cup trial
+    let n_cup = usize::from(cup.completed);
+    assert_eq!(out.summary.spearman_day_vs_cup_time.n, n_cup);
+}
+
+fn bin(dir: &Path) -> Command {
+    let mut c = Command::cargo_bin("myoteleop").unwrap();
+    c.env("MYOTELEOP_DB", paths(dir).db);
+    c
+}
+
+fn db_path(dir: &Path) -> PathBuf {
+    paths(dir).db
+}
+
+#[test]
+fn the_study_command_prints_the_days_and_refuses_to_overwrite_a_participant() {
+    let dir = tempfile::tempdir().unwrap();
+    // bad settings are refused before anything runs
+    let out = bin(dir.path()).args(["study", "--days", "0"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--days") && err.contains('0'), "{err}");
+    let out = bin(dir.path())
+        .args(["study", "--days", "1", "--user", "a b"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--user"));
+
+    let quick_dir = dir.path().join("protocols");
+    std::fs::create_dir_all(&quick_dir).unwrap();
+    for (name, text) in [
+        ("mvc.toml", builtin::MVC_TOML),
+        ("daily-calibration.toml", builtin::COLLECTION_TOML),
+        ("targeted-recollection.toml", builtin::TARGETED_TOML),
+    ] {
+        std::fs::write(quick_dir.join(name), shorten(text)).unwrap();
+    }
+    let out = bin(dir.path())
+        .args(["study", "--days", "1", "--sessions", "1", "--start", "2026-03-01"])
+        .arg("--protocols")
+        .arg(&quick_dir)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let day = &v["days"][0];
+    for field in [
+        "day",
+        "phase",
+        "left_test_accuracy",
+        "right_test_accuracy",
+        "right_vocabulary_size",
+        "recalibrations",
+        "tasks",
+    ] {
+        assert!(!day[field].is_null(), "days[0].{field} missing: {day}");
+    }
+    assert_eq!(day["phase"], "exploratory");
+    assert_eq!(day["right_vocabulary_size"], 5);
+    let tasks = day["tasks"].as_array().unwrap();
+    assert_eq!(tasks.len(), 2);
+    assert_eq!(tasks[0]["name"], "drink-from-cup");
+    assert_eq!(tasks[0]["condition"], "teleop");
+    for t in tasks {
+        for f in ["time_s", "completed", "mode_switches"] {
+            assert!(!t[f].is_null(), "{f} missing: {t}");
+        }
+    }
+    let s = &v["summary"];
+    for f in [
+        "cup_trend_s_per_day",
+        "spearman_day_vs_cup_time",
+        "spearman_accuracy_vs_cup_time",
+        "energy_drink_kitchen",
+        "accuracy_left",
+        "accuracy_right",
+    ] {
+        assert!(!s[f].is_null(), "summary.{f} missing: {s}");
+    }
+    assert_eq!(s["spearman_day_vs_cup_time"]["n"], 0);
+
+    // a second study for the same participant is refused; the first is untouched
+    let out = bin(dir.path())
+        .args(["study", "--days", "1", "--sessions", "1"])
+        .arg("--protocols")
+        .arg(&quick_dir)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("sim-p01") && err.contains("already exists"), "{err}");
+    let store = Store::open(&db_path(dir.path())).unwrap();
+    let day1: NaiveDate = "2026-03-01".parse().unwrap();
+    assert_eq!(store.task_trials("sim-p01", Some(day1)).unwrap().len(), 2);
+}
