@@ -4,8 +4,12 @@
 mod fixtures;
 
 use fixtures::*;
+use myoteleop::autonomy::Condition;
+use myoteleop::review::questionnaire::{SusAnswers, TlxAnswers};
+use myoteleop::store::export::QUESTIONNAIRES_HEADER;
 use myoteleop::store::{
-    Day, Phase, RecalibrationEvent, RecalibrationReason, SessionKind, StoreError, export_user,
+    Day, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason, Respondent,
+    SessionKind, StoreError, export_user,
 };
 
 fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
@@ -19,7 +23,7 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 #[test]
-fn export_writes_the_four_files_with_all_committed_data() {
+fn export_writes_the_five_files_with_all_committed_data() {
     let (dir, _p, s) = temp_store();
     s.create_user(&user("p01")).unwrap();
     s.create_user(&user("p01-b")).unwrap();
@@ -54,6 +58,32 @@ fn export_writes_the_four_files_with_all_committed_data() {
         note: String::new(),
     })
     .unwrap();
+    // questionnaires after two task trials: both answered, then the TLX only; and one of the
+    // other user's
+    for (u, task, c) in [
+        ("p01", "drink-from-cup", Condition::Align),
+        ("p01", "open-door", Condition::Teleop),
+        ("p01-b", "open-door", Condition::Teleop),
+    ] {
+        let seq = s.add_task_trial(&task_trial(u, d1, task, c)).unwrap();
+        let both = seq == 1 && u == "p01";
+        s.add_questionnaire(&QuestionnaireRecord {
+            user: u.into(),
+            date: d1,
+            at_utc: "2025-03-01T11:00:00Z".into(),
+            task_trial_seq: Some(seq),
+            task: task.into(),
+            autonomy: c,
+            respondent: if both {
+                Respondent::Participant
+            } else {
+                Respondent::Simulated
+            },
+            sus: both.then(|| SusAnswers::new([5, 1, 4, 2, 4, 2, 4, 2, 3, 4]).unwrap()),
+            tlx: Some(TlxAnswers::new([2, 6, 3, 1, 4, 7]).unwrap()),
+        })
+        .unwrap();
+    }
 
     let out = dir.path().join("export/p01");
     let sum = export_user(&s, "p01", &out).unwrap();
@@ -65,10 +95,79 @@ fn export_writes_the_four_files_with_all_committed_data() {
         .collect();
     assert_eq!(
         names,
-        ["sessions.csv", "trials.csv", "windows.csv", "profile.json"]
+        [
+            "sessions.csv",
+            "trials.csv",
+            "windows.csv",
+            "questionnaires.csv",
+            "profile.json"
+        ]
     );
+    assert_eq!(sum.questionnaires, 2);
     let leftovers = std::fs::read_dir(&out).unwrap().count();
-    assert_eq!(leftovers, 4, "no temporary files remain");
+    assert_eq!(leftovers, 5, "no temporary files remain");
+
+    let (h, rows) = read_csv(&out.join("questionnaires.csv"));
+    assert_eq!(h, QUESTIONNAIRES_HEADER);
+    assert_eq!(
+        (&h[..6], &h[16], &h[17], &h[22], &h[23]),
+        (
+            &[
+                "date",
+                "seq",
+                "task_trial_seq",
+                "task",
+                "autonomy",
+                "respondent"
+            ]
+            .map(String::from)[..],
+            &"sus_score".to_string(),
+            &"tlx_mental".to_string(),
+            &"tlx_frustration".to_string(),
+            &"tlx_median".to_string()
+        )
+    );
+    assert_eq!(rows.len(), 2, "the other user's is not exported");
+    // (4+4+3+3+3+3+3+3+2+1) · 2.5 = 72.5; TLX sorted 1,2,3,4,6,7 → median 3.5
+    assert_eq!(
+        rows[0],
+        [
+            "2025-03-01",
+            "1",
+            "1",
+            "drink-from-cup",
+            "align",
+            "participant",
+            "5",
+            "1",
+            "4",
+            "2",
+            "4",
+            "2",
+            "4",
+            "2",
+            "3",
+            "4",
+            "72.5",
+            "2",
+            "6",
+            "3",
+            "1",
+            "4",
+            "7",
+            "3.5"
+        ]
+    );
+    assert_eq!(
+        &rows[1][..6],
+        ["2025-03-01", "2", "2", "open-door", "teleop", "simulated"]
+    );
+    assert!(
+        rows[1][6..17].iter().all(String::is_empty),
+        "SUS skipped: {:?}",
+        rows[1]
+    );
+    assert_eq!(rows[1][23], "3.5");
 
     let (h, rows) = read_csv(&out.join("sessions.csv"));
     assert_eq!(&h[..4], ["session_id", "user", "date", "seq_in_day"]);

@@ -111,3 +111,34 @@ pub fn heatmaps(index: u32, n: usize) -> Vec<Heatmap> {
         })
         .collect()
 }
+
+/// A stored-looking task trial of `task` under `autonomy` (no commands: what questionnaires
+/// and exports need of a trial is who, when, which task and which condition).
+pub fn task_trial(
+    user: &str,
+    date: NaiveDate,
+    task: &str,
+    autonomy: myoteleop::autonomy::Condition,
+) -> myoteleop::store::TaskTrialRecord {
+    myoteleop::store::TaskTrialRecord {
+        user: user.into(),
+        date,
+        at_utc: format!("{date}T10:00:00Z"),
+        task: task.into(),
+        pilot: myoteleop::store::Pilot::Scripted,
+        completed: true,
+        time_s: 95.0,
+        time_limit_s: 300.0,
+        mode_switches: 3,
+        switching_time_s: 4.5,
+        collisions: 0,
+        ended_by: None,
+        commands: Vec::new(),
+        mode_changes: Vec::new(),
+        stops: Vec::new(),
+        classifier: BTreeMap::new(),
+        stability: Default::default(),
+        autonomy,
+        assist: Default::default(),
+    }
+}

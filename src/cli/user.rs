@@ -116,7 +116,8 @@ pub struct ExportArgs {
     /// The user to export.
     #[arg(long)]
     pub user: String,
-    /// Folder to write trials.csv, sessions.csv, windows.csv and profile.json into.
+    /// Folder to write sessions.csv, trials.csv, windows.csv, questionnaires.csv and
+    /// profile.json into.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
@@ -126,11 +127,12 @@ pub fn export(a: &ExportArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let s = crate::store::export_user(&store, &a.user, &a.out)
         .with_context(|| format!("exporting user {}", a.user))?;
     println!(
-        "exported user {}: {} sessions, {} trials, {} windows to {}",
+        "exported user {}: {} sessions, {} trials, {} windows, {} questionnaires to {}",
         a.user,
         s.sessions,
         s.trials,
         s.windows,
+        s.questionnaires,
         s.dir.display()
     );
     Ok(())

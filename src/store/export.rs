@@ -4,6 +4,9 @@
 //! then renamed), so a half-written export never looks finished. The trials and windows are
 //! read from one list of committed trials, so the three CSVs agree even if a session is being
 //! recorded meanwhile.
+//!
+//! `questionnaires.csv` holds one row per SUS / NASA-TLX answering with the scores computed
+//! here, so an analysis outside needs neither the scoring rules nor a join with the trials.
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -14,6 +17,7 @@ use serde::Serialize;
 
 use super::Store;
 use super::error::StoreError;
+use super::questionnaires::QuestionnaireRecord;
 use super::records::{CollectionSession, Day, Heatmap, RecalibrationEvent, Trial, User};
 use super::schema::{SCHEMA_VERSION, date_text};
 use crate::gesture::Gesture;
@@ -26,6 +30,7 @@ pub struct ExportSummary {
     pub sessions: usize,
     pub trials: usize,
     pub windows: usize,
+    pub questionnaires: usize,
     /// Every file written, in writing order.
     pub files: Vec<PathBuf>,
 }
@@ -78,6 +83,36 @@ pub const SESSIONS_HEADER: [&str; 17] = [
     "notes",
 ];
 
+/// Columns of `questionnaires.csv`: where the answering sits (day, its seq, the task trial's
+/// seq), what it was about, the ten SUS answers and score, the six TLX answers and median. A
+/// skipped questionnaire leaves its columns empty.
+pub const QUESTIONNAIRES_HEADER: [&str; 24] = [
+    "date",
+    "seq",
+    "task_trial_seq",
+    "task",
+    "autonomy",
+    "respondent",
+    "sus_1",
+    "sus_2",
+    "sus_3",
+    "sus_4",
+    "sus_5",
+    "sus_6",
+    "sus_7",
+    "sus_8",
+    "sus_9",
+    "sus_10",
+    "sus_score",
+    "tlx_mental",
+    "tlx_physical",
+    "tlx_temporal",
+    "tlx_performance",
+    "tlx_effort",
+    "tlx_frustration",
+    "tlx_median",
+];
+
 /// Columns of `windows.csv`: ids, the cued gesture, then `l0..l127`, `r0..r127` (RMS µV).
 pub fn windows_header() -> Vec<String> {
     let mut h: Vec<String> = ["session_id", "trial_index", "window", "gesture"]
@@ -99,14 +134,15 @@ struct ProfileExport<'a> {
     recalibrations: &'a [RecalibrationEvent],
 }
 
-/// Writes `trials.csv`, `sessions.csv`, `windows.csv` and `profile.json` for `user` into
-/// `out_dir` (created if missing). An unknown user is an error naming the id.
+/// Writes `sessions.csv`, `trials.csv`, `windows.csv`, `questionnaires.csv` and `profile.json`
+/// for `user` into `out_dir` (created if missing). An unknown user is an error naming the id.
 pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSummary, StoreError> {
     let u = store.user(user)?.ok_or_else(|| StoreError::UnknownUser {
         id: user.to_string(),
     })?;
     let days = store.days(user)?;
     let recalibrations = store.recalibrations(user, None)?;
+    let questionnaires = store.questionnaires_with_seq(user, None)?;
     let mut sessions: Vec<(CollectionSession, Vec<Trial>)> = Vec::new();
     for s in store.sessions(user, None)? {
         let trials = store.trials(s.id)?;
@@ -213,6 +249,15 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
     }
     files.push(windows_file?);
 
+    files.push(write_atomic(out_dir, "questionnaires.csv", |w| {
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record(QUESTIONNAIRES_HEADER)?;
+        for (seq, q) in &questionnaires {
+            w.write_record(questionnaire_row(*seq, q))?;
+        }
+        w.flush()
+    })?);
+
     files.push(write_atomic(out_dir, "profile.json", |w| {
         let p = ProfileExport {
             schema_version: SCHEMA_VERSION,
@@ -229,8 +274,36 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
         sessions: sessions.len(),
         trials: sessions.iter().map(|(_, t)| t.len()).sum(),
         windows,
+        questionnaires: questionnaires.len(),
         files,
     })
+}
+
+/// One `questionnaires.csv` row, in [`QUESTIONNAIRES_HEADER`] order.
+fn questionnaire_row(seq: u32, q: &QuestionnaireRecord) -> Vec<String> {
+    let mut row = vec![
+        date_text(q.date),
+        seq.to_string(),
+        opt(q.task_trial_seq),
+        q.task.clone(),
+        q.autonomy.name().to_string(),
+        q.respondent.name().to_string(),
+    ];
+    match &q.sus {
+        Some(s) => {
+            row.extend(s.0.iter().map(u8::to_string));
+            row.push(s.score().to_string());
+        }
+        None => row.extend(std::iter::repeat_n(String::new(), 11)),
+    }
+    match &q.tlx {
+        Some(t) => {
+            row.extend(t.values().iter().map(u8::to_string));
+            row.push(t.median().to_string());
+        }
+        None => row.extend(std::iter::repeat_n(String::new(), 7)),
+    }
+    row
 }
 
 fn write_window_row<W: Write>(

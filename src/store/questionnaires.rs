@@ -19,6 +19,16 @@ pub enum Respondent {
     Simulated,
 }
 
+impl Respondent {
+    /// The name exports and listings use (as serialised).
+    pub fn name(self) -> &'static str {
+        match self {
+            Respondent::Participant => "participant",
+            Respondent::Simulated => "simulated",
+        }
+    }
+}
+
 /// One answering of the questionnaires after a task trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QuestionnaireRecord {
@@ -78,6 +88,22 @@ impl Store {
         date: Option<NaiveDate>,
     ) -> Result<Vec<QuestionnaireRecord>, StoreError> {
         self.scan_per_day(
+            &self.inner.questionnaires,
+            "questionnaire",
+            super::schema::tree::QUESTIONNAIRES,
+            user,
+            date,
+        )
+    }
+
+    /// [`Self::questionnaires`] with each one's seq in its day's log (the export's and the
+    /// CLI listing's `seq`).
+    pub fn questionnaires_with_seq(
+        &self,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<(u32, QuestionnaireRecord)>, StoreError> {
+        self.scan_per_day_with_seq(
             &self.inner.questionnaires,
             "questionnaire",
             super::schema::tree::QUESTIONNAIRES,
@@ -168,5 +194,9 @@ mod tests {
         drop(store);
         let store = Store::open(&dir.path().join("db")).unwrap();
         assert_eq!(store.questionnaires("p01", Some(date)).unwrap().len(), 1);
+        assert_eq!(
+            store.questionnaires_with_seq("p01", None).unwrap(),
+            vec![(1, q)]
+        );
     }
 }

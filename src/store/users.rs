@@ -186,12 +186,34 @@ impl Store {
         user: &str,
         date: Option<NaiveDate>,
     ) -> Result<Vec<T>, StoreError> {
+        Ok(self
+            .scan_per_day_with_seq(tree, what, tree_name, user, date)?
+            .into_iter()
+            .map(|(_, r)| r)
+            .collect())
+    }
+
+    /// [`Self::scan_per_day`] with each record's seq within its day, read from its key (what
+    /// other records refer to it by).
+    pub(super) fn scan_per_day_with_seq<T: serde::de::DeserializeOwned>(
+        &self,
+        tree: &sled::Tree,
+        what: &'static str,
+        tree_name: &'static str,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<(u32, T)>, StoreError> {
         self.require_user(user)?;
         let prefix = schema::user_or_day_prefix(user, date)?;
         tree.scan_prefix(prefix)
             .map(|kv| {
                 let (k, v) = kv.map_err(|e| self.db_err(e))?;
-                schema::decode(what, || render_user_key(tree_name, &k), &v)
+                let key = || render_user_key(tree_name, &k);
+                let seq = schema::seq_of_key(&k).ok_or_else(|| StoreError::Corrupt {
+                    what: "day sequence key",
+                    key: key(),
+                })?;
+                Ok((seq, schema::decode(what, key, &v)?))
             })
             .collect()
     }
