@@ -12,6 +12,7 @@ mod model;
 mod modeswitch;
 mod motion_test;
 mod process;
+mod questionnaire;
 mod simulate;
 pub mod train;
 mod user;
@@ -87,6 +88,9 @@ pub enum Command {
     /// Benchmark the gesture CNN: training throughput or inference latency.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// Store the SUS and NASA-TLX answers given after a task trial of the day, or list the
+    /// stored ones with their scores.
+    Questionnaire(questionnaire::QuestionnaireArgs),
     /// Build the home's occupancy map from the simulation, save it (ROS map_server format)
     /// with the room goals, and print the grid and rooms.
     Map(map::MapArgs),
@@ -180,6 +184,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Modeswitch(c)) => modeswitch::run(&c, paths),
         Some(Command::Bench(c)) => bench::run(&c),
         Some(Command::Map(a)) => map::run(&a, paths),
+        Some(Command::Questionnaire(a)) => questionnaire::run(&a, paths),
     }
 }
 
