@@ -3,84 +3,28 @@
 //! turned into the runner's commands, a stop shown prominently, and one end-to-end trial on the
 //! simulated participant decoded by the centroid baseline.
 
+#[path = "tui_fixtures.rs"]
+mod fixtures;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
-use chrono::NaiveDate;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use myoteleop::control::{Binding, CommandSlot, Mode, Motion, Operator, SafetyState};
 use myoteleop::gesture::Gesture;
 use myoteleop::live::snapshot::TaskView;
 use myoteleop::live::{ArmView, LiveCommand, LiveSnapshot, LiveUpdate};
-use myoteleop::profile::ProfileTemplate;
 use myoteleop::robot::tasks::{Task, TaskId};
 use myoteleop::robot::{CameraId, Robot, drawing};
-use myoteleop::signal::StreamInfo;
 use myoteleop::signal::layout::Arm;
-use myoteleop::store::{Store, User};
 use myoteleop::tui::screens::ScreenId;
 use myoteleop::tui::screens::live::{Stage, command_for};
 use myoteleop::tui::{App, AppEvent, CalibSetup, SourceSpec};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
-use ratatui::buffer::Buffer;
 use ratatui::style::Color;
 
-const DAY: &str = "2026-12-14";
-
-fn day() -> NaiveDate {
-    NaiveDate::parse_from_str(DAY, "%Y-%m-%d").unwrap()
-}
-
-fn db(dir: &Path) -> PathBuf {
-    dir.join("data").join("myoteleop.db")
-}
-
-fn info() -> StreamInfo {
-    StreamInfo {
-        sample_rate_hz: 4000.0,
-        n_channels: 256,
-        label: "sim (seed 7)".into(),
-    }
-}
-
-/// An app on a database holding one demo user, without background threads.
-fn app(dir: &Path) -> App {
-    {
-        let store = Store::open(&db(dir)).unwrap();
-        let t = ProfileTemplate::builtin("demo").unwrap();
-        let u = User::from_template("P01", "First", &t, "2026-12-14T08:00:00Z".into()).unwrap();
-        store.create_user(&u).unwrap();
-    }
-    App::new(info(), None, "demo", DAY).with_calibration(CalibSetup::new(
-        Some(db(dir)),
-        None,
-        day(),
-    ))
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn draw(a: &App, w: u16, h: u16) -> Buffer {
-    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| a.draw(f)).unwrap();
-    t.backend().buffer().clone()
-}
-
-fn text(buf: &Buffer) -> String {
-    (0..buf.area.height)
-        .map(|y| {
-            (0..buf.area.width)
-                .map(|x| buf[(x, y)].symbol())
-                .collect::<String>()
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
-}
+use fixtures::*;
 
 /// A snapshot of the real home at the start of `open-door`, with both cameras rendered, the
 /// left hand commanding base-forward in its slot.
@@ -169,34 +113,6 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
             auto_mode: None,
         },
     }
-}
-
-/// Opens the dashboard, the task picker, and starts `open-door` (the last task).
-fn start_open_door(a: &mut App) {
-    start_open_door_with(a, 0);
-}
-
-/// The same, pressing `a` in the picker `autonomy_presses` times first.
-fn start_open_door_with(a: &mut App, autonomy_presses: usize) {
-    a.update(key(KeyCode::Char('u')));
-    a.update(key(KeyCode::Enter));
-    assert_eq!(a.active(), ScreenId::Dashboard);
-    a.update(key(KeyCode::Char('l')));
-    let s = text(&draw(a, 120, 40));
-    for t in TaskId::ALL {
-        assert!(
-            s.contains(t.name()),
-            "{} missing from the picker:\n{s}",
-            t.name()
-        );
-    }
-    a.update(key(KeyCode::Up)); // wraps to the last task
-    assert_eq!(a.dashboard().picker(), Some(TaskId::OpenDoor));
-    for _ in 0..autonomy_presses {
-        a.update(key(KeyCode::Char('a')));
-    }
-    a.update(key(KeyCode::Enter));
-    assert_eq!(a.active(), ScreenId::Live);
 }
 
 #[test]
@@ -520,6 +436,25 @@ fn a_live_trial_on_the_simulated_participant_streams_snapshots_and_ends_stored_o
     );
     let stored = a.store().unwrap().task_trials("P01", Some(day())).unwrap();
     assert_eq!(stored.len(), 1);
+    // the participant's NASA-TLX for it (SUS skipped), linked by the seq the runner reported
+    assert!(s.contains("u questionnaires"), "{s}");
+    a.update(key(KeyCode::Char('u')));
+    assert_eq!(a.active(), ScreenId::Questionnaire);
+    a.update(key(KeyCode::Char('s')));
+    for c in "323212".chars() {
+        a.update(key(KeyCode::Char(c)));
+    }
+    a.update(key(KeyCode::Enter));
+    assert_eq!(a.active(), ScreenId::Live);
+    let q = a
+        .store()
+        .unwrap()
+        .questionnaires("P01", Some(day()))
+        .unwrap();
+    assert_eq!(
+        (q.len(), q[0].task_trial_seq, q[0].task.as_str()),
+        (1, Some(1), "open-door")
+    );
     a.update(key(KeyCode::Enter));
     assert_eq!(a.active(), ScreenId::Dashboard);
 }

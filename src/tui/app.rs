@@ -20,8 +20,8 @@ use crate::store::Store;
 use crate::tui::calib::{CalibSetup, Ctx};
 use crate::tui::screens::{
     DashboardScreen, DonningScreen, LiveScreen, MonitorLayout, MonitorMsg, MonitorScreen,
-    MotionTestScreen, Nav, Screen, ScreenId, SessionScreen, SimSteering, TrainingScreen,
-    UsersScreen, VocabularyScreen,
+    MotionTestScreen, Nav, QuestionnaireScreen, Screen, ScreenId, SessionScreen, SimSteering,
+    TrainingScreen, UsersScreen, VocabularyScreen,
 };
 use crate::tui::stream::StreamView;
 use crate::tui::theme;
@@ -79,6 +79,7 @@ pub struct App {
     training: TrainingScreen,
     motion: MotionTestScreen,
     live: LiveScreen,
+    questionnaire: QuestionnaireScreen,
     help_open: bool,
     quit: bool,
 }
@@ -109,6 +110,7 @@ impl App {
             training: TrainingScreen::default(),
             motion: MotionTestScreen::default(),
             live: LiveScreen::default(),
+            questionnaire: QuestionnaireScreen::default(),
             monitor: MonitorScreen::new(stream.clone(), sim.map(|c| SimSteering::new(c, 0, true))),
             stream,
             active: ScreenId::Monitor,
@@ -275,6 +277,7 @@ impl App {
                     ScreenId::Training => self.training.handle_key(key, &mut self.ctx),
                     ScreenId::MotionTest => self.motion.handle_key(key, &mut self.ctx),
                     ScreenId::Live => self.live.handle_key(key, &mut self.ctx),
+                    ScreenId::Questionnaire => self.questionnaire.handle_key(key, &mut self.ctx),
                 };
                 self.navigate(nav);
             }
@@ -297,6 +300,12 @@ impl App {
                 self.motion.leave(&mut self.ctx)
             }
             ScreenId::Live if target != ScreenId::Live => self.live.leave(&mut self.ctx),
+            // the live screen says what became of the answers
+            ScreenId::Questionnaire if target != ScreenId::Questionnaire => {
+                if let Some((line, saved)) = self.questionnaire.take_outcome() {
+                    self.live.set_note(line, saved);
+                }
+            }
             _ => {}
         }
         match nav {
@@ -308,6 +317,10 @@ impl App {
             Nav::Go(ScreenId::MotionTest) => self.motion.enter(&mut self.ctx),
             Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
             Nav::Live(task, autonomy) => self.live.enter(task, autonomy, &mut self.ctx),
+            Nav::Go(ScreenId::Questionnaire) => match self.live.ended_trial() {
+                Some((trial, seq)) => self.questionnaire.enter(Box::new(trial.clone()), seq),
+                None => self.questionnaire.enter_without_trial(),
+            },
             _ => {}
         }
         self.active = target;
@@ -325,6 +338,7 @@ impl App {
             ScreenId::Training => &self.training,
             ScreenId::MotionTest => &self.motion,
             ScreenId::Live => &self.live,
+            ScreenId::Questionnaire => &self.questionnaire,
         }
     }
 
@@ -366,6 +380,11 @@ impl App {
     /// The live-control screen.
     pub fn live(&self) -> &LiveScreen {
         &self.live
+    }
+
+    /// The questionnaire screen.
+    pub fn questionnaire(&self) -> &QuestionnaireScreen {
+        &self.questionnaire
     }
 
     /// The database, once a screen has opened it.

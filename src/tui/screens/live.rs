@@ -52,6 +52,10 @@ const KEYS: &[(&str, &str)] = &[
         "Esc",
         "end the trial (stored); after the end: back to today's dashboard",
     ),
+    (
+        "u",
+        "after the end: SUS and NASA-TLX answers for this trial",
+    ),
 ];
 
 /// Session time a trial may take, s (the CLI's default).
@@ -112,6 +116,10 @@ pub struct LiveScreen {
     sent: Vec<LiveCommand>,
     runner: Option<LiveRunner>,
     active: Arc<AtomicBool>,
+    /// The ended trial's seq in the day's task-trial log (what its questionnaires refer to).
+    trial_seq: Option<u32>,
+    /// A line under the result: what became of the questionnaire answers (`true`: saved).
+    note: Option<(String, bool)>,
 }
 
 impl std::fmt::Debug for LiveScreen {
@@ -137,6 +145,8 @@ impl Default for LiveScreen {
             sent: Vec::new(),
             runner: None,
             active: Arc::new(AtomicBool::new(false)),
+            trial_seq: None,
+            note: None,
         }
     }
 }
@@ -267,6 +277,23 @@ impl LiveScreen {
         self.snapshot.as_deref()
     }
 
+    /// The ended trial and its seq in the day's log, once it is stored.
+    pub fn ended_trial(&self) -> Option<(&TaskTrialRecord, u32)> {
+        match (&self.stage, self.trial_seq) {
+            (Stage::Ended(r), Some(seq)) => Some((r, seq)),
+            _ => None,
+        }
+    }
+
+    /// The line shown under the ended trial's result (the questionnaire screen's outcome).
+    pub fn set_note(&mut self, line: String, saved: bool) {
+        self.note = Some((line, saved));
+    }
+
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_ref().map(|(l, _)| l.as_str())
+    }
+
     /// Every command the keys have sent this trial, in order.
     pub fn sent(&self) -> &[LiveCommand] {
         &self.sent
@@ -283,9 +310,11 @@ impl LiveScreen {
                 self.snapshot = Some(s);
             }
             LiveUpdate::Control(_) => {}
-            LiveUpdate::Ended(r, _) => {
+            LiveUpdate::Ended(r, seq) => {
                 self.runner = None;
                 self.stage = Stage::Ended(r);
+                self.trial_seq = Some(seq);
+                self.note = None;
             }
             LiveUpdate::Failed(e) => {
                 self.runner = None;
@@ -301,6 +330,9 @@ impl LiveScreen {
                 KeyCode::Esc | KeyCode::Enter => {
                     self.leave(ctx);
                     Nav::Go(ScreenId::Dashboard)
+                }
+                KeyCode::Char('u') if self.ended_trial().is_some() => {
+                    Nav::Go(ScreenId::Questionnaire)
                 }
                 _ => Nav::Stay,
             };
@@ -394,6 +426,9 @@ impl LiveScreen {
                 }
             ),
             Stage::Ending => "ending the trial: storing it…".to_string(),
+            Stage::Ended(_) if self.trial_seq.is_some() => {
+                "u questionnaires (SUS, NASA-TLX) · Esc / Enter today's dashboard · ? help".into()
+            }
             Stage::Ended(_) | Stage::Failed(_) => "Esc / Enter today's dashboard · ? help".into(),
         };
         Line::styled(text, theme::dim())
@@ -523,7 +558,15 @@ impl Screen for LiveScreen {
             );
         }
         let message = match &self.stage {
-            Stage::Ended(r) => Some(panels::result_lines(r)),
+            Stage::Ended(r) => {
+                let mut lines = panels::result_lines(r);
+                if let Some((n, saved)) = &self.note {
+                    let style = if *saved { theme::good() } else { theme::dim() };
+                    lines.push(Line::raw(""));
+                    lines.push(Line::styled(n.clone(), style));
+                }
+                Some(lines)
+            }
             Stage::Failed(e) => Some(vec![Line::styled(e.clone(), theme::bad())]),
             _ => None,
         };

@@ -3,7 +3,7 @@
 //! A screen draws from `&self` only and turns keys into messages without acting on them; the
 //! [`crate::tui::App`] applies messages. That keeps every state change in `App::update`/`apply`,
 //! where tests can drive it without a terminal. Later screens (user select, donning, MVC,
-//! collection, training, Motion Test, live control) implement [`Screen`] and get a [`ScreenId`].
+//! collection, training, Motion Test, live control, questionnaires) implement [`Screen`] and get a [`ScreenId`].
 
 pub mod dashboard;
 pub mod donning;
@@ -11,6 +11,7 @@ pub mod grids;
 pub mod live;
 pub mod monitor;
 pub mod motion_test;
+pub mod questionnaire;
 pub mod session;
 pub mod training;
 pub mod users;
@@ -27,6 +28,7 @@ pub use donning::DonningScreen;
 pub use live::LiveScreen;
 pub use monitor::{MonitorLayout, MonitorMsg, MonitorScreen, ScaleMode, SimSteering};
 pub use motion_test::MotionTestScreen;
+pub use questionnaire::QuestionnaireScreen;
 pub use session::SessionScreen;
 pub use training::TrainingScreen;
 pub use users::UsersScreen;
@@ -53,6 +55,8 @@ pub enum ScreenId {
     MotionTest,
     /// A live-control task trial.
     Live,
+    /// SUS and NASA-TLX answers for the trial that just ended on the live screen.
+    Questionnaire,
 }
 
 /// Which session the dashboard starts.
