@@ -69,21 +69,31 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
     let user = store.user("p-sim").unwrap().unwrap();
     assert_eq!(
         user.vocabulary[&Arm::Right],
-        vec![Gesture::Rest, Gesture::WristFlexion, Gesture::WristExtension]
+        vec![
+            Gesture::Rest,
+            Gesture::WristFlexion,
+            Gesture::WristExtension
+        ]
     );
     let decisions = store.vocab_decisions("p-sim", None).unwrap();
     assert_eq!(decisions.len(), 1);
     assert_eq!((decisions[0].arm, decisions[0].size), (Arm::Right, 3));
     assert_eq!(decisions[0].date, d5.date);
     assert_eq!(decisions[0].candidates.len(), 5);
-    assert_eq!(decisions[0].overridden, decisions[0].override_reason.is_some());
+    assert_eq!(
+        decisions[0].overridden,
+        decisions[0].override_reason.is_some()
+    );
 
     // every planned task trial is stored with what the outcome says
     for d in &out.days {
         let stored = store.task_trials("p-sim", Some(d.date)).unwrap();
         assert_eq!(stored.len(), d.tasks.len(), "day {}", d.day);
         for (s, t) in stored.iter().zip(&d.tasks) {
-            assert_eq!((&s.task, s.autonomy, s.time_s), (&t.name, t.condition, t.time_s));
+            assert_eq!(
+                (&s.task, s.autonomy, s.time_s),
+                (&t.name, t.condition, t.time_s)
+            );
             assert!(t.time_s > 0.0 && t.time_s <= 120.0 + 1.0);
         }
         let recal = store.recalibrations("p-sim", Some(d.date)).unwrap();
@@ -110,7 +120,11 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
     let linked = &trials[q[0].task_trial_seq.unwrap() as usize - 1];
     assert_eq!(linked.task, "drink-from-cup");
     assert_eq!(q[0].task, "drink-from-cup");
-    let cup = d6.tasks.iter().find(|t| t.name == "drink-from-cup").unwrap();
+    let cup = d6
+        .tasks
+        .iter()
+        .find(|t| t.name == "drink-from-cup")
+        .unwrap();
     assert_eq!(cup.sus, Some(q[0].sus.unwrap().score()));
     assert!(d5.tasks.iter().all(|t| t.sus.is_none()));
     // the summary covers the one standardized cup trial
@@ -132,7 +146,10 @@ fn db_path(dir: &Path) -> PathBuf {
 fn the_study_command_prints_the_days_and_refuses_to_overwrite_a_participant() {
     let dir = tempfile::tempdir().unwrap();
     // bad settings are refused before anything runs
-    let out = bin(dir.path()).args(["study", "--days", "0"]).output().unwrap();
+    let out = bin(dir.path())
+        .args(["study", "--days", "0"])
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--days") && err.contains('0'), "{err}");
@@ -153,7 +170,15 @@ fn the_study_command_prints_the_days_and_refuses_to_overwrite_a_participant() {
         std::fs::write(quick_dir.join(name), shorten(text)).unwrap();
     }
     let out = bin(dir.path())
-        .args(["study", "--days", "1", "--sessions", "1", "--start", "2026-03-01"])
+        .args([
+            "study",
+            "--days",
+            "1",
+            "--sessions",
+            "1",
+            "--start",
+            "2026-03-01",
+        ])
         .arg("--protocols")
         .arg(&quick_dir)
         .args(["--format", "json"])
@@ -210,7 +235,10 @@ fn the_study_command_prints_the_days_and_refuses_to_overwrite_a_participant() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("sim-p01") && err.contains("already exists"), "{err}");
+    assert!(
+        err.contains("sim-p01") && err.contains("already exists"),
+        "{err}"
+    );
     let store = Store::open(&db_path(dir.path())).unwrap();
     let day1: NaiveDate = "2026-03-01".parse().unwrap();
     assert_eq!(store.task_trials("sim-p01", Some(day1)).unwrap().len(), 2);

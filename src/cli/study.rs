@@ -11,8 +11,8 @@ use clap::Args;
 
 use super::args::OutputFormat;
 use crate::paths::DataPaths;
-use crate::store::Store;
 use crate::protocol::Protocol;
+use crate::store::Store;
 use crate::study::{StudyConfig, StudyEvent, StudyOutcome, StudyProtocols, run_study};
 
 /// Options of `study`.
@@ -175,7 +175,10 @@ pub fn table(o: &StudyOutcome) -> String {
             r.n
         )
     };
-    s.push_str(&rank("day vs cup time (teleop)", &m.spearman_day_vs_cup_time));
+    s.push_str(&rank(
+        "day vs cup time (teleop)",
+        &m.spearman_day_vs_cup_time,
+    ));
     s.push_str(&rank(
         "left accuracy vs cup time",
         &m.spearman_accuracy_vs_cup_time,

@@ -45,7 +45,12 @@ pub fn targeted() -> Protocol {
 mod tests {
     #[test]
     fn every_shipped_protocol_parses() {
-        for p in [super::mvc(), super::collection(), super::screening(), super::targeted()] {
+        for p in [
+            super::mvc(),
+            super::collection(),
+            super::screening(),
+            super::targeted(),
+        ] {
             assert!(!p.name.is_empty());
         }
     }

@@ -52,8 +52,8 @@ use crate::signal::sim::{SimControl, SimulatedSleeves, day_config};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{
     Day, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason,
-    Respondent, ScreeningWindows, SessionStatus, Store, StoreError, TaskTrialRecord,
-    TrainingScope, User,
+    Respondent, ScreeningWindows, SessionStatus, Store, StoreError, TaskTrialRecord, TrainingScope,
+    User,
 };
 
 /// How the simulated study runs.
@@ -128,7 +128,9 @@ impl StudyConfig {
 pub enum StudyError {
     #[error(transparent)]
     Store(#[from] StoreError),
-    #[error("user '{0}' already exists in this database: a simulated study needs a new user id or a fresh --db")]
+    #[error(
+        "user '{0}' already exists in this database: a simulated study needs a new user id or a fresh --db"
+    )]
     UserExists(String),
     #[error("invalid study setting: {0}")]
     Config(String),
@@ -144,7 +146,11 @@ pub enum StudyError {
 #[derive(Debug, Clone, PartialEq)]
 pub enum StudyEvent {
     /// Day `day` of `days` begins.
-    Day { day: u32, days: u32, date: NaiveDate },
+    Day {
+        day: u32,
+        days: u32,
+        date: NaiveDate,
+    },
     /// A step of the day begins (`"collection session 2"`, `"task drink-from-cup (align)"`).
     Step { day: u32, what: String },
     /// Training progress of one arm.
@@ -373,7 +379,11 @@ impl Study<'_> {
                     ),
                 })?;
                 let t = Instant::now();
-                self.session(date, self.cfg.protocols.targeted.clone(), check.online_accuracy())?;
+                self.session(
+                    date,
+                    self.cfg.protocols.targeted.clone(),
+                    check.online_accuracy(),
+                )?;
                 sessions += 1;
                 timing.collection_s += t.elapsed().as_secs_f64();
                 let t = Instant::now();
@@ -560,8 +570,9 @@ impl Study<'_> {
     /// A Motion Test with the active models.
     fn motion_test(&mut self, date: NaiveDate) -> Result<MotionTestRecord, StudyError> {
         let what = "Motion Test";
-        let classifiers = build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
-            .map_err(|e| self.step_err(what)(e.to_string()))?;
+        let classifiers =
+            build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
+                .map_err(|e| self.step_err(what)(e.to_string()))?;
         let (source, control) = self.sleeves(date).map_err(self.step_err(what))?;
         let seed = self.next_seed();
         let follower = self.skill.follower(seed);
@@ -599,7 +610,9 @@ impl Study<'_> {
         let tested_s: f64 = record
             .results
             .iter()
-            .map(|r| (config.prepare_ms + r.completion_time_ms.unwrap_or(config.timeout_ms)) / 1000.0)
+            .map(|r| {
+                (config.prepare_ms + r.completion_time_ms.unwrap_or(config.timeout_ms)) / 1000.0
+            })
             .sum();
         self.wear.wear(tested_s);
         self.skill
@@ -614,8 +627,9 @@ impl Study<'_> {
         planned: &PlannedTask,
     ) -> Result<(TaskTrialRecord, u32), StudyError> {
         let what = format!("task {}", planned.task.name());
-        let classifiers = build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
-            .map_err(|e| self.step_err(&what)(e.to_string()))?;
+        let classifiers =
+            build_classifiers(ClassifierChoice::Cnn, self.store, &self.cfg.user, date)
+                .map_err(|e| self.step_err(&what)(e.to_string()))?;
         let (source, control) = self.sleeves(date).map_err(self.step_err(&what))?;
         let seed = self.next_seed();
         let pilot = self.skill.pilot(planned.task, seed, &mut self.rng);

@@ -136,7 +136,9 @@ impl Summary {
                 .flat_map(|d| {
                     d.tasks
                         .iter()
-                        .filter(move |t| t.name == "drink-from-cup" && t.condition == c && t.completed)
+                        .filter(move |t| {
+                            t.name == "drink-from-cup" && t.condition == c && t.completed
+                        })
                         .map(move |t| (d.day as f64, t.time_s, d.left_test_accuracy))
                 })
                 .collect()
@@ -152,10 +154,8 @@ impl Summary {
         }
         let teleop = cup(Condition::Teleop);
         let (days_x, times): (Vec<f64>, Vec<f64>) = teleop.iter().map(|p| (p.0, p.1)).unzip();
-        let (acc, acc_times): (Vec<f64>, Vec<f64>) = teleop
-            .iter()
-            .filter_map(|p| p.2.map(|a| (a, p.1)))
-            .unzip();
+        let (acc, acc_times): (Vec<f64>, Vec<f64>) =
+            teleop.iter().filter_map(|p| p.2.map(|a| (a, p.1))).unzip();
         let mut edk = BTreeMap::new();
         let mut edk_n = BTreeMap::new();
         for c in Condition::ALL {
@@ -167,7 +167,11 @@ impl Summary {
             if trials.is_empty() {
                 continue;
             }
-            let done: Vec<f64> = trials.iter().filter(|t| t.completed).map(|t| t.time_s).collect();
+            let done: Vec<f64> = trials
+                .iter()
+                .filter(|t| t.completed)
+                .map(|t| t.time_s)
+                .collect();
             edk.insert(condition_name(c), MeanSd::of(&done));
             edk_n.insert(condition_name(c), trials.len());
         }

@@ -59,9 +59,21 @@ pub fn day_plan(day: u32) -> DayPlan {
         3 => vec![t(OpenDoor, Teleop), t(TurnOffLight, Teleop)],
         4 => vec![t(DrinkFromCup, Teleop), t(AdjustCurtains, Teleop)],
         5 => vec![t(DrinkFromCup, Teleop), t(OpenDoor, Teleop)],
-        6 => vec![t(DrinkFromCup, Teleop), t(LidOnCup, Teleop), t(ScratchShoulder, Teleop)],
-        7 => vec![t(DrinkFromCup, Teleop), t(TowelWipeTable, Teleop), t(TowelWipeFace, Teleop)],
-        8 => vec![t(DrinkFromCup, Teleop), t(BringTowel, Teleop), t(AquariumPhoto, Teleop)],
+        6 => vec![
+            t(DrinkFromCup, Teleop),
+            t(LidOnCup, Teleop),
+            t(ScratchShoulder, Teleop),
+        ],
+        7 => vec![
+            t(DrinkFromCup, Teleop),
+            t(TowelWipeTable, Teleop),
+            t(TowelWipeFace, Teleop),
+        ],
+        8 => vec![
+            t(DrinkFromCup, Teleop),
+            t(BringTowel, Teleop),
+            t(AquariumPhoto, Teleop),
+        ],
         9 => vec![t(DrinkFromCup, Teleop), t(LidOnCup, Align)],
         10 => vec![t(DrinkFromCup, Teleop), t(EnergyDrinkKitchen, Teleop)],
         11 | 12 => vec![t(DrinkFromCup, Teleop), t(EnergyDrinkKitchen, AlignRoom)],
@@ -92,13 +104,18 @@ mod tests {
                 task: TaskId::DrinkFromCup,
                 condition: Condition::Teleop
             }));
-            let aligned = p.tasks.iter().any(|t| {
-                t.task == TaskId::DrinkFromCup && t.condition == Condition::Align
-            });
+            let aligned = p
+                .tasks
+                .iter()
+                .any(|t| t.task == TaskId::DrinkFromCup && t.condition == Condition::Align);
             assert_eq!(aligned, p.day >= ALIGNMENT_FROM_DAY, "day {}", p.day);
         }
         let all: Vec<PlannedTask> = plans.iter().flat_map(|p| p.tasks.clone()).collect();
-        let count = |task, c| all.iter().filter(|t| t.task == task && t.condition == c).count();
+        let count = |task, c| {
+            all.iter()
+                .filter(|t| t.task == task && t.condition == c)
+                .count()
+        };
         assert_eq!(count(TaskId::EnergyDrinkKitchen, Condition::Teleop), 1);
         assert_eq!(count(TaskId::EnergyDrinkKitchen, Condition::AlignRoom), 2);
         // no assistance before it is introduced

@@ -81,10 +81,16 @@ impl Wear {
 
     fn change_impedance(&mut self) {
         let arm = self.rng.random_range(0..2);
-        let common: f64 = Normal::new(0.0, 0.3).expect("finite sigma").sample(&mut self.rng);
+        let common: f64 = Normal::new(0.0, 0.3)
+            .expect("finite sigma")
+            .sample(&mut self.rng);
         let each = Normal::<f64>::new(0.0, 0.2).expect("finite sigma");
         for z in &mut self.donning.placement[arm].impedance_kohm {
-            let lift = if self.rng.random::<f64>() < 0.1 { 4.0 } else { 1.0 };
+            let lift = if self.rng.random::<f64>() < 0.1 {
+                4.0
+            } else {
+                1.0
+            };
             *z *= (common + each.sample(&mut self.rng)).exp() * lift;
         }
         self.impedance_changes += 1;

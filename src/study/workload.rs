@@ -75,9 +75,11 @@ impl Load {
 /// The answers (module docs).
 pub fn answer(load: &Load, rng: &mut impl Rng) -> (SusAnswers, TlxAnswers) {
     let tlx_noise = Normal::new(0.0, 0.08).expect("finite sigma");
-    let tlx = load
-        .tlx_latent()
-        .map(|v| (1.0 + 6.0 * (v + tlx_noise.sample(rng))).round().clamp(1.0, 7.0) as u8);
+    let tlx = load.tlx_latent().map(|v| {
+        (1.0 + 6.0 * (v + tlx_noise.sample(rng)))
+            .round()
+            .clamp(1.0, 7.0) as u8
+    });
     let u = load.usability();
     let sus_noise = Normal::new(0.0, 0.1).expect("finite sigma");
     let mut sus = [3u8; 10];
@@ -91,7 +93,10 @@ pub fn answer(load: &Load, rng: &mut impl Rng) -> (SusAnswers, TlxAnswers) {
         *a = raw.round().clamp(1.0, 5.0) as u8;
     }
     // both arrays are clamped to their scales above
-    (SusAnswers(sus), TlxAnswers::new(tlx).unwrap_or(TlxAnswers::new([4; 6]).expect("in range")))
+    (
+        SusAnswers(sus),
+        TlxAnswers::new(tlx).unwrap_or(TlxAnswers::new([4; 6]).expect("in range")),
+    )
 }
 
 #[cfg(test)]
