@@ -312,24 +312,13 @@ impl Study<'_> {
         }
         timing.collection_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let first = self.train(date, on)?;
+        let mut model = self.train(date, on)?;
         timing.training_s += t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut check = self.motion_test(date)?;
         timing.motion_tests_s += t.elapsed().as_secs_f64();
         let mut motion_acc = vec![check.totals.mean_realtime_accuracy];
 
-        let accuracy = |arm: Arm| {
-            first
-                .arms
-                .iter()
-                .find(|a| a.arm == arm)
-                .map(|a| f64::from(a.metrics.test_accuracy))
-        };
-        let windows = first
-            .arms
-            .first()
-            .map_or(0, |a| a.windows_per_class.iter().sum());
         let mut reasons = Vec::new();
         let mut sessions = self.cfg.collection_sessions;
         let mut tasks = Vec::new();
@@ -387,7 +376,7 @@ impl Study<'_> {
                 sessions += 1;
                 timing.collection_s += t.elapsed().as_secs_f64();
                 let t = Instant::now();
-                self.train(date, on)?;
+                model = self.train(date, on)?;
                 timing.training_s += t.elapsed().as_secs_f64();
                 self.wear.calibrated();
                 let t = Instant::now();
@@ -396,6 +385,17 @@ impl Study<'_> {
                 timing.motion_tests_s += t.elapsed().as_secs_f64();
             }
         }
+        let accuracy = |arm: Arm| {
+            model
+                .arms
+                .iter()
+                .find(|a| a.arm == arm)
+                .map(|a| f64::from(a.metrics.test_accuracy))
+        };
+        let windows = model
+            .arms
+            .first()
+            .map_or(0, |a| a.windows_per_class.iter().sum());
         let user = self.user()?;
         let size = |arm: Arm| user.vocabulary.get(&arm).map_or(0, Vec::len);
         timing.total_s = started.elapsed().as_secs_f64();

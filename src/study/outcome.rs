@@ -42,8 +42,8 @@ pub struct DayOutcome {
     pub day: u32,
     pub date: NaiveDate,
     pub phase: Phase,
-    /// Held-out accuracy (0–1) of the day's first model per arm (trained on the day's
-    /// collection sessions, before any recalibration).
+    /// Held-out accuracy (0–1) of the day's last model per arm (trained on all of the day's
+    /// collection sessions, re-collections included; what the review shows as the day's).
     pub left_test_accuracy: Option<f64>,
     pub right_test_accuracy: Option<f64>,
     pub left_vocabulary_size: usize,
@@ -52,7 +52,7 @@ pub struct DayOutcome {
     pub recalibration_reasons: Vec<RecalibrationReason>,
     /// Collection sessions (daily and targeted), MVC not counted.
     pub collection_sessions: u32,
-    /// Windows per arm the day's first model was trained, validated and tested on.
+    /// Windows per arm the day's last model was trained, validated and tested on.
     pub windows_per_arm: usize,
     /// Mean real-time accuracy of each Motion Test of the day, in order.
     pub motion_test_accuracy: Vec<f64>,
