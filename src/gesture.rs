@@ -52,6 +52,16 @@ impl Gesture {
         }
     }
 
+    /// The name in at most 6 characters that stay distinct (`wrist-flexion` → `w-flex`), for
+    /// matrix headers.
+    pub fn short_name(self) -> String {
+        let name = self.name();
+        match name.split_once('-') {
+            Some((a, b)) => format!("{}-{}", &a[..1], b.chars().take(4).collect::<String>()),
+            None => name.chars().take(6).collect(),
+        }
+    }
+
     /// Position in [`Gesture::ALL`].
     pub fn index(self) -> usize {
         Gesture::ALL.iter().position(|g| *g == self).unwrap_or(0)

@@ -283,7 +283,7 @@ impl TrainingScreen {
             ),
             theme::dim(),
         ));
-        let short = short_name;
+        let short = |g: &crate::gesture::Gesture| g.short_name();
         let mut head = format!("{:>8}", "");
         for g in &r.classes {
             head.push_str(&format!("{:>7}", short(g)));
@@ -304,15 +304,6 @@ impl TrainingScreen {
             l.push(Line::from(spans));
         }
         l
-    }
-}
-
-/// A gesture's name in at most 6 characters that stay distinct: `wrist-flexion` → `w-flex`.
-fn short_name(g: &crate::gesture::Gesture) -> String {
-    let name = g.name();
-    match name.split_once('-') {
-        Some((a, b)) => format!("{}-{}", &a[..1], b.chars().take(4).collect::<String>()),
-        None => name.chars().take(6).collect(),
     }
 }
 
