@@ -12,6 +12,7 @@ mod model;
 mod modeswitch;
 mod motion_test;
 mod process;
+mod review;
 mod simulate;
 pub mod train;
 mod user;
@@ -87,6 +88,10 @@ pub enum Command {
     /// Benchmark the gesture CNN: training throughput or inference latency.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// A user's records over the study days: held-out accuracy per day and hand, confusion
+    /// matrices, recalibrations, Motion Tests, task times with their trends, teleoperation vs
+    /// shared autonomy, questionnaires; as tables, JSON or CSV files, with the figures.
+    Review(review::ReviewArgs),
     /// Build the home's occupancy map from the simulation, save it (ROS map_server format)
     /// with the room goals, and print the grid and rooms.
     Map(map::MapArgs),
@@ -180,6 +185,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Modeswitch(c)) => modeswitch::run(&c, paths),
         Some(Command::Bench(c)) => bench::run(&c),
         Some(Command::Map(a)) => map::run(&a, paths),
+        Some(Command::Review(a)) => review::run(&a, paths),
     }
 }
 
