@@ -20,8 +20,8 @@ use crate::store::Store;
 use crate::tui::calib::{CalibSetup, Ctx};
 use crate::tui::screens::{
     DashboardScreen, DonningScreen, LiveScreen, MonitorLayout, MonitorMsg, MonitorScreen,
-    MotionTestScreen, Nav, Screen, ScreenId, SessionScreen, SimSteering, TrainingScreen,
-    UsersScreen, VocabularyScreen,
+    MotionTestScreen, Nav, ReviewScreen, Screen, ScreenId, SessionScreen, SimSteering,
+    TrainingScreen, UsersScreen, VocabularyScreen,
 };
 use crate::tui::stream::StreamView;
 use crate::tui::theme;
@@ -79,6 +79,7 @@ pub struct App {
     training: TrainingScreen,
     motion: MotionTestScreen,
     live: LiveScreen,
+    review: ReviewScreen,
     help_open: bool,
     quit: bool,
 }
@@ -109,6 +110,7 @@ impl App {
             training: TrainingScreen::default(),
             motion: MotionTestScreen::default(),
             live: LiveScreen::default(),
+            review: ReviewScreen::default(),
             monitor: MonitorScreen::new(stream.clone(), sim.map(|c| SimSteering::new(c, 0, true))),
             stream,
             active: ScreenId::Monitor,
@@ -275,6 +277,7 @@ impl App {
                     ScreenId::Training => self.training.handle_key(key, &mut self.ctx),
                     ScreenId::MotionTest => self.motion.handle_key(key, &mut self.ctx),
                     ScreenId::Live => self.live.handle_key(key, &mut self.ctx),
+                    ScreenId::Review => self.review.handle_key(key, &mut self.ctx),
                 };
                 self.navigate(nav);
             }
@@ -306,6 +309,7 @@ impl App {
             Nav::Go(ScreenId::Vocabulary) => self.vocabulary.enter(&mut self.ctx),
             Nav::Go(ScreenId::Training) => self.training.enter(&mut self.ctx),
             Nav::Go(ScreenId::MotionTest) => self.motion.enter(&mut self.ctx),
+            Nav::Go(ScreenId::Review) => self.review.enter(&mut self.ctx),
             Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
             Nav::Live(task, autonomy) => self.live.enter(task, autonomy, &mut self.ctx),
             _ => {}
@@ -325,6 +329,7 @@ impl App {
             ScreenId::Training => &self.training,
             ScreenId::MotionTest => &self.motion,
             ScreenId::Live => &self.live,
+            ScreenId::Review => &self.review,
         }
     }
 
@@ -366,6 +371,11 @@ impl App {
     /// The live-control screen.
     pub fn live(&self) -> &LiveScreen {
         &self.live
+    }
+
+    /// The review screen.
+    pub fn review(&self) -> &ReviewScreen {
+        &self.review
     }
 
     /// The database, once a screen has opened it.

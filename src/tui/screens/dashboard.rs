@@ -31,6 +31,10 @@ const KEYS: &[(&str, &str)] = &[
         "l",
         "live control: choose a task (↑/↓, Enter starts it with the scripted pilot, Esc closes)",
     ),
+    (
+        "r",
+        "review: accuracy per day, confusion, task times, autonomy, Motion Tests, SUS/TLX",
+    ),
     ("u", "choose another user"),
     ("Esc", "back to the monitor"),
 ];
@@ -195,6 +199,7 @@ impl DashboardScreen {
                 }
                 Nav::Stay
             }
+            KeyCode::Char('r') if self.today.is_some() => Nav::Go(ScreenId::Review),
             KeyCode::Char('u') => Nav::Go(ScreenId::Users),
             KeyCode::Esc => Nav::Go(ScreenId::Monitor),
             _ => Nav::Stay,
@@ -311,7 +316,7 @@ impl DashboardScreen {
         ));
         lines.push(Line::raw(""));
         lines.push(Line::styled(
-            "o donning · m MVC · c collection · s screening · v vocabulary · t training · e Motion Test · l live · u users · Esc · ? help",
+            "o donning · m MVC · c collection · s screening · v vocabulary · t training · e Motion Test · l live · r review · u users · Esc · ? help",
             theme::dim(),
         ));
         lines

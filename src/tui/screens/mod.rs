@@ -11,6 +11,7 @@ pub mod grids;
 pub mod live;
 pub mod monitor;
 pub mod motion_test;
+pub mod review;
 pub mod session;
 pub mod training;
 pub mod users;
@@ -27,6 +28,7 @@ pub use donning::DonningScreen;
 pub use live::LiveScreen;
 pub use monitor::{MonitorLayout, MonitorMsg, MonitorScreen, ScaleMode, SimSteering};
 pub use motion_test::MotionTestScreen;
+pub use review::ReviewScreen;
 pub use session::SessionScreen;
 pub use training::TrainingScreen;
 pub use users::UsersScreen;
@@ -53,6 +55,8 @@ pub enum ScreenId {
     MotionTest,
     /// A live-control task trial.
     Live,
+    /// The review of the user's study days.
+    Review,
 }
 
 /// Which session the dashboard starts.

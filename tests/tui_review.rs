@@ -1,0 +1,157 @@
+//! The review screen through the TUI's public API at 80×24: opened from the dashboard with
+//! `r`, its six tabs on a database filled through the Store API, the day chosen with ↑/↓,
+//! help, and a user without study days told what to run.
+
+#[path = "review_fixtures.rs"]
+mod fixtures;
+
+use std::path::Path;
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use myoteleop::signal::StreamInfo;
+use myoteleop::tui::screens::ScreenId;
+use myoteleop::tui::screens::review::Tab;
+use myoteleop::tui::{App, AppEvent, CalibSetup};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn press(a: &mut App, code: KeyCode) {
+    a.update(AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE)));
+}
+
+fn screen(a: &App) -> String {
+    let mut t = Terminal::new(TestBackend::new(80, 24)).unwrap();
+    t.draw(|f| a.draw(f)).unwrap();
+    let buf = t.backend().buffer().clone();
+    (0..buf.area.height)
+        .map(|y| {
+            (0..buf.area.width)
+                .map(|x| buf[(x, y)].symbol())
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The app on the dashboard of the `nth` user (0: P01, 1: P02).
+fn dashboard(dir: &Path, nth: usize) -> App {
+    let info = StreamInfo {
+        sample_rate_hz: 4000.0,
+        n_channels: 256,
+        label: "sim".into(),
+    };
+    let today = fixtures::date(4);
+    let mut a = App::new(info, None, "demo", today.to_string()).with_calibration(CalibSetup::new(
+        Some(fixtures::db(dir)),
+        None,
+        today,
+    ));
+    press(&mut a, KeyCode::Char('u'));
+    for _ in 0..nth {
+        press(&mut a, KeyCode::Down);
+    }
+    press(&mut a, KeyCode::Enter);
+    assert_eq!(a.active(), ScreenId::Dashboard, "{}", screen(&a));
+    a
+}
+
+#[test]
+fn the_review_screen_shows_every_tab_of_the_study() {
+    let dir = tempfile::tempdir().unwrap();
+    fixtures::seed(dir.path());
+    let mut a = dashboard(dir.path(), 0);
+    assert!(screen(&a).contains("r review"), "{}", screen(&a));
+    press(&mut a, KeyCode::Char('r'));
+    assert_eq!(a.active(), ScreenId::Review);
+    assert_eq!(a.review().tab(), Tab::Accuracy);
+
+    let s = screen(&a);
+    for want in [
+        "Review P01",
+        "1 Accuracy",
+        "6 SUS/TLX",
+        "left hand %",
+        "standardized phase from day 3",
+        "62.5",
+        "100.0",
+        "exploratory  left 68.8 ± 8.8 % · right 50.0 %",
+    ] {
+        assert!(s.contains(want), "{want} missing:\n{s}");
+    }
+    // day 2's right hand has no model
+    let day2 = s.lines().find(|l| l.contains("2026-12-11")).unwrap();
+    assert!(day2.contains('—'), "{day2}");
+
+    // confusion: the latest day first, ↑ goes back a day
+    press(&mut a, KeyCode::Right);
+    assert_eq!(a.review().tab(), Tab::Confusion);
+    let s = screen(&a);
+    assert!(s.contains("day 4 · 2026-12-13"), "{s}");
+    assert!(
+        s.contains("w-flex") && s.contains("model 7: 93.8 % held-out"),
+        "{s}"
+    );
+    press(&mut a, KeyCode::Up);
+    press(&mut a, KeyCode::Up);
+    let s = screen(&a);
+    assert!(s.contains("day 2 · 2026-12-11"), "{s}");
+    assert!(s.contains("also that day: #3 today 87.5 %"), "{s}");
+    assert!(s.contains("no model trained on this day's data"), "{s}");
+    assert_eq!(a.review().selected_day().unwrap().index, 2);
+
+    press(&mut a, KeyCode::Char('3'));
+    let s = screen(&a);
+    assert!(s.contains("drink-from-cup") && s.contains("-34.0"), "{s}");
+    press(&mut a, KeyCode::Char('4'));
+    let s = screen(&a);
+    assert!(s.contains("vs teleop") && s.contains("-75"), "{s}");
+    press(&mut a, KeyCode::Char('5'));
+    let s = screen(&a);
+    assert!(s.contains("Motion Tests") && s.contains("5 of 6"), "{s}");
+    assert!(
+        s.contains("sleeve-shift") && s.contains("slid distally"),
+        "{s}"
+    );
+    press(&mut a, KeyCode::Char('6'));
+    let s = screen(&a);
+    assert!(s.contains("97.5") && s.contains("excellent"), "{s}");
+    // ← wraps from the first tab to the last
+    press(&mut a, KeyCode::Char('1'));
+    press(&mut a, KeyCode::Left);
+    assert_eq!(a.review().tab(), Tab::Questionnaires);
+
+    press(&mut a, KeyCode::Char('?'));
+    let s = screen(&a);
+    assert!(s.contains("Help: Review") && s.contains("reload"), "{s}");
+    press(&mut a, KeyCode::Esc);
+    press(&mut a, KeyCode::Esc);
+    assert_eq!(a.active(), ScreenId::Dashboard);
+}
+
+#[test]
+fn a_user_without_study_days_is_told_what_to_run() {
+    let dir = tempfile::tempdir().unwrap();
+    fixtures::seed(dir.path());
+    let mut a = dashboard(dir.path(), 1);
+    press(&mut a, KeyCode::Char('r'));
+    assert_eq!(a.active(), ScreenId::Review);
+    assert!(a.review().review().is_none());
+    let s = screen(&a);
+    assert!(s.contains("no study days"), "{s}");
+    assert!(
+        a.review()
+            .error()
+            .unwrap()
+            .contains("myoteleop day --user P02")
+    );
+    // every key is harmless without a review
+    for k in [
+        KeyCode::Down,
+        KeyCode::Up,
+        KeyCode::Right,
+        KeyCode::Char('3'),
+    ] {
+        press(&mut a, k);
+    }
+    screen(&a);
+}
