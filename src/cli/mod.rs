@@ -13,6 +13,7 @@ mod modeswitch;
 mod motion_test;
 mod process;
 mod questionnaire;
+mod review;
 mod simulate;
 mod study;
 pub mod train;
@@ -92,6 +93,10 @@ pub enum Command {
     /// Store the SUS and NASA-TLX answers given after a task trial of the day, or list the
     /// stored ones with their scores.
     Questionnaire(questionnaire::QuestionnaireArgs),
+    /// A user's records over the study days: held-out accuracy per day and hand, confusion
+    /// matrices, recalibrations, Motion Tests, task times with their trends, teleoperation vs
+    /// shared autonomy, questionnaires; as tables, JSON or CSV files, with the figures.
+    Review(review::ReviewArgs),
     /// Build the home's occupancy map from the simulation, save it (ROS map_server format)
     /// with the room goals, and print the grid and rooms.
     Map(map::MapArgs),
@@ -191,6 +196,7 @@ pub fn run(cli: Cli, paths: &DataPaths) -> anyhow::Result<()> {
         Some(Command::Map(a)) => map::run(&a, paths),
         Some(Command::Study(a)) => study::run(&a, paths),
         Some(Command::Questionnaire(a)) => questionnaire::run(&a, paths),
+        Some(Command::Review(a)) => review::run(&a, paths),
     }
 }
 

@@ -20,8 +20,8 @@ use crate::store::Store;
 use crate::tui::calib::{CalibSetup, Ctx};
 use crate::tui::screens::{
     DashboardScreen, DonningScreen, LiveScreen, MonitorLayout, MonitorMsg, MonitorScreen,
-    MotionTestScreen, Nav, QuestionnaireScreen, Screen, ScreenId, SessionScreen, SimSteering,
-    TrainingScreen, UsersScreen, VocabularyScreen,
+    MotionTestScreen, Nav, QuestionnaireScreen, ReviewScreen, Screen, ScreenId, SessionScreen,
+    SimSteering, TrainingScreen, UsersScreen, VocabularyScreen,
 };
 use crate::tui::stream::StreamView;
 use crate::tui::theme;
@@ -80,6 +80,7 @@ pub struct App {
     motion: MotionTestScreen,
     live: LiveScreen,
     questionnaire: QuestionnaireScreen,
+    review: ReviewScreen,
     help_open: bool,
     quit: bool,
 }
@@ -111,6 +112,7 @@ impl App {
             motion: MotionTestScreen::default(),
             live: LiveScreen::default(),
             questionnaire: QuestionnaireScreen::default(),
+            review: ReviewScreen::default(),
             monitor: MonitorScreen::new(stream.clone(), sim.map(|c| SimSteering::new(c, 0, true))),
             stream,
             active: ScreenId::Monitor,
@@ -278,6 +280,7 @@ impl App {
                     ScreenId::MotionTest => self.motion.handle_key(key, &mut self.ctx),
                     ScreenId::Live => self.live.handle_key(key, &mut self.ctx),
                     ScreenId::Questionnaire => self.questionnaire.handle_key(key, &mut self.ctx),
+                    ScreenId::Review => self.review.handle_key(key, &mut self.ctx),
                 };
                 self.navigate(nav);
             }
@@ -315,6 +318,7 @@ impl App {
             Nav::Go(ScreenId::Vocabulary) => self.vocabulary.enter(&mut self.ctx),
             Nav::Go(ScreenId::Training) => self.training.enter(&mut self.ctx),
             Nav::Go(ScreenId::MotionTest) => self.motion.enter(&mut self.ctx),
+            Nav::Go(ScreenId::Review) => self.review.enter(&mut self.ctx),
             Nav::Session(kind) => self.session.enter(kind, &mut self.ctx),
             Nav::Live(task, autonomy) => self.live.enter(task, autonomy, &mut self.ctx),
             Nav::Go(ScreenId::Questionnaire) => match self.live.ended_trial() {
@@ -339,6 +343,7 @@ impl App {
             ScreenId::MotionTest => &self.motion,
             ScreenId::Live => &self.live,
             ScreenId::Questionnaire => &self.questionnaire,
+            ScreenId::Review => &self.review,
         }
     }
 
@@ -385,6 +390,11 @@ impl App {
     /// The questionnaire screen.
     pub fn questionnaire(&self) -> &QuestionnaireScreen {
         &self.questionnaire
+    }
+
+    /// The review screen.
+    pub fn review(&self) -> &ReviewScreen {
+        &self.review
     }
 
     /// The database, once a screen has opened it.

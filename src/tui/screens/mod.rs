@@ -12,6 +12,7 @@ pub mod live;
 pub mod monitor;
 pub mod motion_test;
 pub mod questionnaire;
+pub mod review;
 pub mod session;
 pub mod training;
 pub mod users;
@@ -29,6 +30,7 @@ pub use live::LiveScreen;
 pub use monitor::{MonitorLayout, MonitorMsg, MonitorScreen, ScaleMode, SimSteering};
 pub use motion_test::MotionTestScreen;
 pub use questionnaire::QuestionnaireScreen;
+pub use review::ReviewScreen;
 pub use session::SessionScreen;
 pub use training::TrainingScreen;
 pub use users::UsersScreen;
@@ -57,6 +59,8 @@ pub enum ScreenId {
     Live,
     /// SUS and NASA-TLX answers for the trial that just ended on the live screen.
     Questionnaire,
+    /// The review of the user's study days.
+    Review,
 }
 
 /// Which session the dashboard starts.
