@@ -67,6 +67,7 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
 
     // the reduction is a stored decision from day 5's data, applied with the standardized mapping
     let user = store.user("p-sim").unwrap().unwrap();
+    assert_eq!(user.template, "study-participant");
     assert_eq!(
         user.vocabulary[&Arm::Right],
         vec![

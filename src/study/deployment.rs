@@ -772,6 +772,7 @@ impl Study<'_> {
         let mut user = self.store.apply_vocab_decision(&decision)?;
         user.mapping = standardized.mapping.clone();
         user.vocabulary = standardized.vocabulary.clone();
+        user.template = standardized.name.clone();
         self.store.update_user(&user)?;
         Ok(())
     }
