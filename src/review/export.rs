@@ -3,7 +3,7 @@
 //! each is written under a temporary name and renamed when complete.
 
 use std::fs;
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use chrono::NaiveDate;
@@ -12,7 +12,8 @@ use serde::Serialize;
 use super::report::{Review, phase_name};
 use crate::autonomy::Condition;
 use crate::signal::Arm;
-use crate::store::{ModelId, TrainingScope};
+use crate::store::export::write_atomic;
+use crate::store::{ModelId, StoreError, TrainingScope};
 
 /// A file of the export could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -389,37 +390,28 @@ fn rows_to<T: Serialize>(w: &mut csv::Writer<&mut dyn Write>, rows: &[T]) -> io:
     Ok(())
 }
 
-/// Header, rows, flush and fsync under a temporary name, then the rename; the temporary file
-/// is removed when anything fails.
+/// Header and rows through the store's atomic writer (temporary name, fsync, rename; the
+/// temporary file removed when anything fails).
 fn write_one(
     path: &Path,
     header: &[&str],
     rows: &dyn Fn(&mut csv::Writer<&mut dyn Write>) -> io::Result<()>,
 ) -> io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("table");
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = write_synced(&tmp, header, rows).and_then(|()| fs::rename(&tmp, path));
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
-}
-
-fn write_synced(
-    tmp: &Path,
-    header: &[&str],
-    rows: &dyn Fn(&mut csv::Writer<&mut dyn Write>) -> io::Result<()>,
-) -> io::Result<()> {
-    let mut buf = BufWriter::new(fs::File::create(tmp)?);
-    {
+    write_atomic(dir, name, |out| {
         let mut w = csv::WriterBuilder::new()
             .has_headers(false)
-            .from_writer(&mut buf as &mut dyn Write);
+            .from_writer(out);
         w.write_record(header)?;
         rows(&mut w)?;
-        w.flush()?;
-    }
-    buf.into_inner().map_err(|e| e.into_error())?.sync_all()
+        w.flush()
+    })
+    .map(|_| ())
+    .map_err(|e| match e {
+        StoreError::Io { source, .. } => source,
+        other => io::Error::other(other.to_string()),
+    })
 }
 
 #[cfg(test)]

@@ -348,8 +348,9 @@ fn create_dir(dir: &Path) -> Result<(), StoreError> {
     })
 }
 
-/// Writes `dir/name` through a temporary file in `dir` (0600 on unix), synced then renamed.
-fn write_atomic(
+/// Writes `dir/name` through a temporary file in `dir` (0600 on unix), synced then renamed:
+/// a failed write never replaces or half-writes an existing file.
+pub fn write_atomic(
     dir: &Path,
     name: &str,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,

@@ -65,8 +65,13 @@ impl Store {
             TlxAnswers::new(t.values()).map_err(what)?;
         }
         if let Some(seq) = q.task_trial_seq {
-            let n = self.task_trials(&q.user, Some(q.date))?.len() as u32;
-            if seq == 0 || seq > n {
+            // a key lookup: the trials themselves (every command of the trial) are not decoded
+            let trials = &self.inner.task_trials;
+            let key = super::schema::user_day_seq_key(&q.user, q.date, seq);
+            if !trials.contains_key(key).map_err(|e| self.db_err(e))? {
+                let n = trials
+                    .scan_prefix(super::schema::user_day_prefix(&q.user, q.date))
+                    .count();
                 return Err(what(format!(
                     "task trial {seq} does not exist (the day has {n})"
                 )));

@@ -33,7 +33,7 @@ use crate::autonomy::navigate::home_map_dir;
 use crate::clock::{ManualClock, ScaledClock};
 use crate::control::MotionSpeeds;
 use crate::gesture::Gesture;
-use crate::learn::dataset::is_training_session;
+use crate::learn::dataset::{is_training_session, training_trials};
 use crate::learn::job::{DayReport, TrainRequest, run_training};
 use crate::learn::training::{TrainConfig, TrainEvent};
 use crate::learn::vocabulary::{Analysis, DecisionContext, evaluate_override};
@@ -228,6 +228,14 @@ pub fn run_study(
     })
 }
 
+/// Runs `f`, adding its wall-clock time to `seconds`.
+fn timed<T>(seconds: &mut f64, f: impl FnOnce() -> T) -> T {
+    let t = Instant::now();
+    let out = f();
+    *seconds += t.elapsed().as_secs_f64();
+    out
+}
+
 fn builtin_template(name: &str) -> Result<ProfileTemplate, StudyError> {
     ProfileTemplate::builtin(name)
         .ok_or_else(|| StudyError::Config(format!("built-in profile '{name}' is missing")))
@@ -297,26 +305,23 @@ impl Study<'_> {
         self.wear = Wear::don(day_config(self.cfg.seed, date, MAINS_HZ).donning, day_seed);
 
         // morning calibration
-        let t = Instant::now();
-        on(StudyEvent::Step {
-            day: plan.day,
-            what: "MVC".into(),
-        });
-        self.session(date, self.cfg.protocols.mvc.clone(), BTreeMap::new())?;
-        for n in 1..=self.cfg.collection_sessions {
+        timed(&mut timing.collection_s, || {
             on(StudyEvent::Step {
                 day: plan.day,
-                what: format!("collection session {n} of {}", self.cfg.collection_sessions),
+                what: "MVC".into(),
             });
-            self.session(date, self.cfg.protocols.collection.clone(), BTreeMap::new())?;
-        }
-        timing.collection_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let mut model = self.train(date, on)?;
-        timing.training_s += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let mut check = self.motion_test(date)?;
-        timing.motion_tests_s += t.elapsed().as_secs_f64();
+            self.session(date, self.cfg.protocols.mvc.clone(), BTreeMap::new())?;
+            for n in 1..=self.cfg.collection_sessions {
+                on(StudyEvent::Step {
+                    day: plan.day,
+                    what: format!("collection session {n} of {}", self.cfg.collection_sessions),
+                });
+                self.session(date, self.cfg.protocols.collection.clone(), BTreeMap::new())?;
+            }
+            Ok::<_, StudyError>(())
+        })?;
+        let mut model = timed(&mut timing.training_s, || self.train(date, on))?;
+        let mut check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
         let mut motion_acc = vec![check.totals.mean_realtime_accuracy];
 
         let mut reasons = Vec::new();
@@ -331,6 +336,7 @@ impl Study<'_> {
             });
             let (trial, seq) = self.task_trial(date, planned)?;
             let questionnaire = self.questionnaire(&plan, planned, &trial, seq)?;
+            timing.tasks_s += t.elapsed().as_secs_f64();
             tasks.push(TaskOutcome {
                 name: trial.task.clone(),
                 condition: trial.autonomy,
@@ -341,12 +347,9 @@ impl Study<'_> {
                 sus: questionnaire.map(|q| q.0),
                 tlx_median: questionnaire.map(|q| q.1),
             });
-            timing.tasks_s += t.elapsed().as_secs_f64();
             // the researcher's check of online control
-            let t = Instant::now();
-            check = self.motion_test(date)?;
+            check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
             motion_acc.push(check.totals.mean_realtime_accuracy);
-            timing.motion_tests_s += t.elapsed().as_secs_f64();
             if check.totals.mean_realtime_accuracy < self.cfg.recalibrate_below
                 && (reasons.len() as u32) < self.cfg.max_recalibrations
             {
@@ -367,22 +370,16 @@ impl Study<'_> {
                         planned.task.name()
                     ),
                 })?;
-                let t = Instant::now();
-                self.session(
-                    date,
-                    self.cfg.protocols.targeted.clone(),
-                    check.online_accuracy(),
-                )?;
+                let targeted = self.cfg.protocols.targeted.clone();
+                let weakest = check.online_accuracy();
+                timed(&mut timing.collection_s, || {
+                    self.session(date, targeted, weakest)
+                })?;
                 sessions += 1;
-                timing.collection_s += t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                model = self.train(date, on)?;
-                timing.training_s += t.elapsed().as_secs_f64();
+                model = timed(&mut timing.training_s, || self.train(date, on))?;
                 self.wear.calibrated();
-                let t = Instant::now();
-                check = self.motion_test(date)?;
+                check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
                 motion_acc.push(check.totals.mean_realtime_accuracy);
-                timing.motion_tests_s += t.elapsed().as_secs_f64();
             }
         }
         let accuracy = |arm: Arm| {
@@ -727,15 +724,11 @@ impl Study<'_> {
             sessions: Vec::new(),
             trials: Vec::new(),
         };
-        for s in self.store.sessions(&self.cfg.user, Some(last_day))? {
-            if !is_training_session(s.kind) {
-                continue;
+        for t in training_trials(self.store, &self.cfg.user, last_day, TrainingScope::Today)? {
+            if data.sessions.last() != Some(&t.session) {
+                data.sessions.push(t.session);
             }
-            data.sessions.push(s.id);
-            for t in self.store.trials(s.id)? {
-                let w = self.store.trial_windows(s.id, t.index)?;
-                data.trials.push((t, w));
-            }
+            data.trials.push((t.trial, t.windows));
         }
         let analysis = Analysis::new(data.pairs(Arm::Right), 3).map_err(|e| err(e.to_string()))?;
         let standardized = builtin_template("study-participant")?;

@@ -8,6 +8,9 @@ use chrono::NaiveDate;
 use serde::Serialize;
 
 use crate::autonomy::Condition;
+use statrs::statistics::{Data, Median};
+
+use crate::review::report::reason_name;
 use crate::review::statistics::{Correlation, MeanSd, least_squares, spearman};
 use crate::store::{Phase, RecalibrationReason};
 
@@ -116,13 +119,6 @@ pub struct Summary {
     pub timing: DayTiming,
 }
 
-fn condition_name(c: Condition) -> String {
-    serde_json::to_value(c)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_else(|| format!("{c:?}"))
-}
-
 impl Summary {
     /// The summary of these days.
     pub fn of(days: &[DayOutcome]) -> Summary {
@@ -150,7 +146,7 @@ impl Summary {
                 continue;
             }
             let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (p.0, p.1)).unzip();
-            cup_trend.insert(condition_name(c), least_squares(&x, &y).map(|t| t.slope));
+            cup_trend.insert(c.name().to_string(), least_squares(&x, &y).map(|t| t.slope));
         }
         let teleop = cup(Condition::Teleop);
         let (days_x, times): (Vec<f64>, Vec<f64>) = teleop.iter().map(|p| (p.0, p.1)).unzip();
@@ -172,8 +168,8 @@ impl Summary {
                 .filter(|t| t.completed)
                 .map(|t| t.time_s)
                 .collect();
-            edk.insert(condition_name(c), MeanSd::of(&done));
-            edk_n.insert(condition_name(c), trials.len());
+            edk.insert(c.name().to_string(), MeanSd::of(&done));
+            edk_n.insert(c.name().to_string(), trials.len());
         }
         let phase_acc = |f: fn(&DayOutcome) -> Option<f64>| {
             let of = |p: Phase| {
@@ -185,23 +181,11 @@ impl Summary {
                 standardized: of(Phase::Standardized),
             }
         };
-        let mut recal: Vec<f64> = days.iter().map(|d| d.recalibrations as f64).collect();
-        recal.sort_by(f64::total_cmp);
-        let median = (!recal.is_empty()).then(|| {
-            let n = recal.len();
-            if n % 2 == 1 {
-                recal[n / 2]
-            } else {
-                (recal[n / 2 - 1] + recal[n / 2]) / 2.0
-            }
-        });
+        let recal: Vec<f64> = days.iter().map(|d| d.recalibrations as f64).collect();
+        let median = (!recal.is_empty()).then(|| Data::new(recal).median());
         let mut reasons = BTreeMap::new();
-        for r in days.iter().flat_map(|d| &d.recalibration_reasons) {
-            let name = serde_json::to_value(r)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default();
-            *reasons.entry(name).or_insert(0) += 1;
+        for &r in days.iter().flat_map(|d| &d.recalibration_reasons) {
+            *reasons.entry(reason_name(r).to_string()).or_insert(0) += 1;
         }
         let mut timing = DayTiming::default();
         for d in days {
