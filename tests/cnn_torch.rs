@@ -240,12 +240,14 @@ fn three_training_steps_and_eval_match_pytorch() {
             1e-2,
         );
     }
-    // Single-window prediction is the same computation.
+    // Single-window prediction is the same computation, summed in another order (fc1 as dot
+    // products over its rows instead of a GEMM whose kernel depends on the CPU: AVX2 or
+    // AVX-512): f32 rounding only, a few 1e-7 of each logit.
     let k = m.n_classes();
     let mut one = vec![0.0f32; k];
     m.predict_proba(&s.xs[..INPUT_LEN], &mut one);
     for (a, b) in one.iter().zip(&probs[..k]) {
-        assert!((a - b).abs() < 1e-6);
+        assert!((a - b).abs() < 1e-5, "single {a} vs batch {b}");
     }
 }
 

@@ -80,6 +80,17 @@ fn setup_user_with_mvc(dir: &Path) {
     assert!(out.contains("MVC reference left: wrist-flexion"), "{out}");
 }
 
+/// Exports user P01 into `dir/export`, returned.
+fn export(dir: &Path) -> PathBuf {
+    let out = dir.join("export");
+    bin(dir)
+        .args(["export", "--user", "P01", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    out
+}
+
 fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -139,12 +150,7 @@ fn a_user_is_calibrated_collected_and_exported() {
     );
     assert!(out2.contains("effort band 20-40 % MVC"), "{out2}");
 
-    let export = d.join("export");
-    bin(d)
-        .args(["export", "--user", "P01", "--out"])
-        .arg(&export)
-        .assert()
-        .success();
+    let export = export(d);
     let (header, rows) = csv_rows(&export.join("trials.csv"));
     let col = |name: &str| {
         header
@@ -246,12 +252,7 @@ fn a_session_killed_with_sigkill_resumes_where_it_stopped() {
     assert!(stored_before >= 5, "{out}");
     assert!(out.contains("completed: 20 trials stored"), "{out}");
 
-    let export = d.join("export");
-    bin(d)
-        .args(["export", "--user", "P01", "--out"])
-        .arg(&export)
-        .assert()
-        .success();
+    let export = export(d);
     let (header, rows) = csv_rows(&export.join("trials.csv"));
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let short: Vec<&Vec<String>> = rows
@@ -418,5 +419,34 @@ fn days_and_recalibrations_are_logged_and_exported() {
             && profile.contains("slid distally")
             && profile.contains("standardized"),
         "{profile}"
+    );
+}
+
+/// The simulated sleeves run ahead of the session on their own thread; the participant's
+/// reactions are scheduled at exact stream samples, so the same seed gives the same windows
+/// whatever the threads did — paced at 200x or at 1000x (as fast as the machine goes).
+#[test]
+fn the_same_seed_gives_the_same_session() {
+    let windows = |speed: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        setup_user_with_mvc(d);
+        let mut c = bin(d);
+        c.args(["collect", "--user", "P01", "--protocol"])
+            .arg(short_protocol(d))
+            .args(["--headless", "--date", "2026-12-14", "--no-redo"])
+            .args(["--speed", speed]);
+        c.assert().success();
+        std::fs::read_to_string(export(d).join("windows.csv")).unwrap()
+    };
+    let paced = windows("200");
+    assert!(
+        paced.lines().count() > 500,
+        "{} lines",
+        paced.lines().count()
+    );
+    assert!(
+        paced == windows("1000"),
+        "the windows differ between two runs"
     );
 }

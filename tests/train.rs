@@ -26,15 +26,21 @@ fn json(cmd: &mut Command) -> Value {
         .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&out.stdout)))
 }
 
-/// MVC and one full daily-calibration session (75 trials, the paper's timing) of a user made
-/// from `template`, simulated 100x faster than real time.
+/// MVC and two full daily-calibration sessions (75 trials each, the paper's timing and its
+/// smallest day: both effort bands) of a user made from `template`, simulated 100x faster than
+/// real time. The held-out set is the final 10 % of each gesture's trials, so one session would
+/// leave one or two test trials per gesture: too few to tell five gestures from three.
 fn calibrated_user(dir: &Path, id: &str, template: &str, seed: &str) {
     bin(dir)
         .args(["user", "create", "--id", id, "--template"])
         .arg(repo(template))
         .assert()
         .success();
-    for protocol in ["sessions/mvc.toml", "sessions/daily-calibration.toml"] {
+    for protocol in [
+        "sessions/mvc.toml",
+        "sessions/daily-calibration.toml",
+        "sessions/daily-calibration.toml",
+    ] {
         bin(dir)
             .args([
                 "collect",

@@ -27,7 +27,7 @@ use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User};
-use crate::study::{FollowerConfig, MotionFollower};
+use crate::study::{FollowerConfig, MotionFollower, StreamTime};
 use crate::worker::Worker;
 
 /// Everything a Motion Test needs.
@@ -220,11 +220,13 @@ fn run_inner(
         move |e| tx.send(e).is_ok(),
     )
     .map_err(|e| e.to_string())?;
-    let mut follower = p
-        .setup
-        .sim
-        .take()
-        .map(|(c, cfg)| MotionFollower::new(c, cfg));
+    let mut follower = p.setup.sim.take().map(|(c, cfg)| {
+        let stream = StreamTime {
+            sample_rate_hz: fs,
+            offset_s: 0.0,
+        };
+        MotionFollower::new(c, cfg, stream)
+    });
     let mut started = false;
     let mut outcome: Option<MotionUpdate> = None;
     for ev in rx.iter() {
@@ -275,9 +277,6 @@ fn run_inner(
                 }
                 if outcome.is_some() {
                     break;
-                }
-                if let Some(fl) = follower.as_mut() {
-                    fl.tick(now_ms);
                 }
                 let live = MotionUpdate::Live {
                     now_ms,

@@ -36,7 +36,7 @@ use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{CollectionSession, EffortBand, SessionKind, SessionStatus, Store, Trial, User};
-use crate::study::{CueFollower, FollowerConfig};
+use crate::study::{CueFollower, FollowerConfig, StreamTime};
 use crate::worker::Worker;
 
 /// Everything a session needs.
@@ -378,11 +378,13 @@ fn run_inner(
     })
     .map_err(|e| e.to_string())?;
     let band = p.session.effort_band.map(|b| (b.low_pct, b.high_pct));
-    let mut follower = p
-        .setup
-        .sim
-        .take()
-        .map(|(c, cfg)| CueFollower::new(c, cfg, band));
+    let mut follower = p.setup.sim.take().map(|(c, cfg)| {
+        let stream = StreamTime {
+            sample_rate_hz: fs,
+            offset_s: p.offset_s,
+        };
+        CueFollower::new(c, cfg, band, stream)
+    });
     let offset = p.offset_s;
     let mut started = false;
     let mut ended: Option<SessionStatus> = None;
@@ -425,7 +427,6 @@ fn run_inner(
                     break;
                 }
                 if let Some(fl) = follower.as_mut() {
-                    fl.tick(now_s);
                     fl.on_feedback(
                         now_s,
                         [
@@ -539,7 +540,7 @@ fn deliver(
             _ => {}
         }
         if let Some(f) = follower.as_mut() {
-            f.on_event(&ev);
+            f.on_event(&ev, now_s);
         }
         if d.listening {
             d.listening = sink(RunnerUpdate::Engine { event: ev, now_s });

@@ -11,9 +11,11 @@
 //! starting, every 0.5 s, an arm whose shown effort is outside the band is corrected by half the
 //! log-ratio to the band's middle — so the attempt-to-attempt variation of residual recruitment
 //! (see `signal::sim::AttemptVariability`) is mostly corrected, as a user with feedback does.
-//! Lapses are not corrected (the user was not attending).
-
-use std::collections::BTreeMap;
+//! Lapses are not corrected (the user was not attending). A correction takes effect
+//! [`super::STREAM_LEAD_S`] (0.3 s) after the bar showed the error: the visuomotor delay.
+//!
+//! The start is planned when the cue announces the hold, so it lands on its exact stream
+//! sample (see [`super::stream_time`]): the same seed gives the same session.
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, LogNormal, Normal};
@@ -23,6 +25,8 @@ use crate::gesture::Gesture;
 use crate::protocol::{CueEvent, PlannedTrial};
 use crate::signal::Arm;
 use crate::signal::sim::{ArmCommand, SimControl};
+
+use super::stream_time::StreamTime;
 
 /// Behaviour of the simulated participant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,18 +52,33 @@ impl Default for FollowerConfig {
     }
 }
 
-/// Follows the cue engine's events by scheduling commands on the simulated sleeves.
+/// Follows the cue engine's events by scheduling commands on the simulated sleeves at exact
+/// stream samples (see [`super::stream_time`]).
 #[derive(Debug)]
 pub struct CueFollower {
     control: SimControl,
     config: FollowerConfig,
     band: Option<(f32, f32)>,
     rng: Xoshiro256PlusPlus,
-    scheduled: Vec<(f64, Arm, ArmCommand)>,
-    trial: Option<PlannedTrial>,
+    stream: StreamTime,
+    /// The trial being cued and what the user will do in its hold, decided when its cue shows.
+    next: Option<Attempt>,
     /// Per arm, while holding with feedback: the command, when the next correction may come,
-    /// and when the hold ends.
+    /// and when the user relaxes.
     holding: [Option<Holding>; 2],
+}
+
+/// The user's plan for a cued trial: start a reaction time after the hold begins, aim at an
+/// effort, relax a reaction time after it ends, first look at the bar a reaction time after
+/// starting.
+#[derive(Debug, Clone)]
+struct Attempt {
+    trial: PlannedTrial,
+    go_s: f64,
+    effort_pct: f64,
+    attends: bool,
+    stop_reaction_s: f64,
+    check_reaction_s: f64,
 }
 
 /// An arm's hold that the user corrects from the effort bar.
@@ -67,23 +86,29 @@ pub struct CueFollower {
 struct Holding {
     cmd: ArmCommand,
     next_check_s: f64,
-    until_s: f64,
+    stop_s: f64,
 }
 
 /// Seconds between the user's corrections of effort from the bar.
 pub const FEEDBACK_PERIOD_S: f64 = 0.5;
 
 impl CueFollower {
-    /// `band`: the session's target band in % MVC, or `None` for MVC calibration.
-    pub fn new(control: SimControl, config: FollowerConfig, band: Option<(f32, f32)>) -> Self {
+    /// `band`: the session's target band in % MVC, or `None` for MVC calibration; `stream`:
+    /// where session time falls in the sleeves' stream.
+    pub fn new(
+        control: SimControl,
+        config: FollowerConfig,
+        band: Option<(f32, f32)>,
+        stream: StreamTime,
+    ) -> Self {
         control.set_both(ArmCommand::REST);
         CueFollower {
             control,
             config,
             band,
             rng: Xoshiro256PlusPlus::seed_from_u64(config.seed ^ 0xf011_0e55),
-            scheduled: Vec::new(),
-            trial: None,
+            stream,
+            next: None,
             holding: [None, None],
         }
     }
@@ -128,35 +153,54 @@ impl CueFollower {
         }
     }
 
-    /// Reacts to what the engine did.
-    pub fn on_event(&mut self, e: &CueEvent) {
+    fn command(&self, g: Gesture, effort_pct: f64) -> ArmCommand {
+        if g == Gesture::Rest {
+            ArmCommand::REST
+        } else {
+            ArmCommand {
+                gesture: g,
+                effort_pct,
+            }
+        }
+    }
+
+    /// Reacts to what the engine did, seen at session time `now_s`.
+    pub fn on_event(&mut self, e: &CueEvent, now_s: f64) {
         match e {
-            CueEvent::CueStarted { trial, .. } => self.trial = Some(trial.clone()),
-            CueEvent::HoldStarted { at_s, until_s, .. } => {
-                let Some(trial) = self.trial.clone() else {
+            CueEvent::CueStarted {
+                trial, hold_at_s, ..
+            } => {
+                // the cue announces the hold: the start is scheduled now, seconds ahead
+                let go_s = hold_at_s + self.reaction();
+                let (effort_pct, attends) = self.effort();
+                let stop_reaction_s = self.reaction();
+                let check_reaction_s = self.reaction();
+                for (&arm, &g) in &trial.labels {
+                    let cmd = self.command(g, effort_pct);
+                    self.control.set_at(arm, cmd, self.stream.sample(go_s));
+                }
+                self.next = Some(Attempt {
+                    trial: trial.clone(),
+                    go_s,
+                    effort_pct,
+                    attends,
+                    stop_reaction_s,
+                    check_reaction_s,
+                });
+            }
+            CueEvent::HoldStarted { until_s, .. } => {
+                let Some(a) = self.next.take() else {
                     return;
                 };
-                let go = at_s + self.reaction();
-                let (effort, attends) = self.effort();
-                let stop = until_s + self.reaction();
-                let check = go + self.reaction();
-                let labels: BTreeMap<Arm, Gesture> = trial.labels;
-                for (arm, g) in labels {
-                    let cmd = if g == Gesture::Rest {
-                        ArmCommand::REST
-                    } else {
-                        ArmCommand {
-                            gesture: g,
-                            effort_pct: effort,
-                        }
-                    };
-                    self.scheduled.push((go, arm, cmd));
-                    self.scheduled.push((stop, arm, ArmCommand::REST));
+                let stop_s = until_s + a.stop_reaction_s;
+                for (&arm, &g) in &a.trial.labels {
+                    self.control
+                        .set_at(arm, ArmCommand::REST, self.stream.sample(stop_s));
                     self.holding[arm.index()] =
-                        (attends && g != Gesture::Rest).then_some(Holding {
-                            cmd,
-                            next_check_s: check,
-                            until_s: *until_s,
+                        (a.attends && g != Gesture::Rest).then_some(Holding {
+                            cmd: self.command(g, a.effort_pct),
+                            next_check_s: a.go_s + a.check_reaction_s,
+                            stop_s,
                         });
                 }
             }
@@ -164,24 +208,32 @@ impl CueFollower {
             | CueEvent::Paused
             | CueEvent::Aborted
             | CueEvent::Finished => {
-                self.scheduled.clear();
+                // relax as soon as the user can; what was planned after that is withdrawn
+                let at = self.stream.reaction_sample(now_s, 0.0);
+                for arm in Arm::BOTH {
+                    self.control.cancel_from(arm, at);
+                    self.control.set_at(arm, ArmCommand::REST, at);
+                }
+                self.next = None;
                 self.holding = [None, None];
-                self.control.set_both(ArmCommand::REST);
             }
             _ => {}
         }
     }
 
-    /// The effort bar as the user sees it (% MVC per arm, left then right): corrects an arm
-    /// outside the band, at most every [`FEEDBACK_PERIOD_S`].
+    /// The effort bar as the user sees it at `now_s` (% MVC per arm, left then right):
+    /// corrects an arm outside the band, at most every [`FEEDBACK_PERIOD_S`], taking effect
+    /// [`super::STREAM_LEAD_S`] later (the visuomotor delay of a correction).
     pub fn on_feedback(&mut self, now_s: f64, effort_pct: [Option<f32>; 2]) {
         let Some((lo, hi)) = self.band else { return };
         let middle = 0.5 * (lo + hi) as f64;
+        let at = self.stream.reaction_sample(now_s, 0.0);
         for arm in Arm::BOTH {
             let Some(h) = self.holding[arm.index()].as_mut() else {
                 continue;
             };
-            if now_s >= h.until_s {
+            if self.stream.sample(h.stop_s) <= at {
+                // the correction would come after the user relaxes
                 self.holding[arm.index()] = None;
                 continue;
             }
@@ -195,20 +247,9 @@ impl CueFollower {
             if shown < lo as f64 || shown > hi as f64 {
                 let factor = (middle / shown).sqrt().clamp(0.5, 2.0);
                 h.cmd.effort_pct = (h.cmd.effort_pct * factor).clamp(0.0, 100.0);
-                let cmd = h.cmd;
                 // the scheduled release still comes; only the effort changes
-                self.control.set(arm, cmd);
+                self.control.set_at(arm, h.cmd, at);
             }
-        }
-    }
-
-    /// Applies every scheduled command whose time has come.
-    pub fn tick(&mut self, now_s: f64) {
-        let (due, later): (Vec<_>, Vec<_>) =
-            self.scheduled.drain(..).partition(|(t, _, _)| *t <= now_s);
-        self.scheduled = later;
-        for (_, arm, cmd) in due {
-            self.control.set(arm, cmd);
         }
     }
 }

@@ -44,6 +44,7 @@ use crate::profile::ProfileTemplate;
 use crate::protocol::Protocol;
 use crate::protocol::builtin;
 use crate::protocol::motion_runner::{MotionRunner, MotionSetup, MotionUpdate};
+use crate::protocol::plan::cued_gestures;
 use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::robot::tasks::{Task, TaskId};
 use crate::signal::acquisition::AcquisitionConfig;
@@ -320,7 +321,7 @@ impl Study<'_> {
             }
             Ok::<_, StudyError>(())
         })?;
-        let mut model = timed(&mut timing.training_s, || self.train(date, on))?;
+        let mut model = timed(&mut timing.training_s, || self.train(date, &[], on))?;
         let mut check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
         let mut motion_acc = vec![check.totals.mean_realtime_accuracy];
 
@@ -372,11 +373,16 @@ impl Study<'_> {
                 })?;
                 let targeted = self.cfg.protocols.targeted.clone();
                 let weakest = check.online_accuracy();
+                let arms = self.arms_recollected(&targeted, &weakest)?;
                 timed(&mut timing.collection_s, || {
                     self.session(date, targeted, weakest)
                 })?;
                 sessions += 1;
-                model = timed(&mut timing.training_s, || self.train(date, on))?;
+                // only the arms with new gestures' data get a new model; the other keeps its own
+                let retrained = timed(&mut timing.training_s, || self.train(date, &arms, on))?;
+                model.arms.retain(|a| !arms.contains(&a.arm));
+                model.arms.extend(retrained.arms);
+                model.arms.sort_by_key(|a| a.arm);
                 self.wear.calibrated();
                 check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
                 motion_acc.push(check.totals.mean_realtime_accuracy);
@@ -518,10 +524,29 @@ impl Study<'_> {
         Ok(())
     }
 
-    /// The day's models from all of today's collection sessions, activated.
+    /// The arms whose vocabulary holds a gesture that `targeted` will re-collect.
+    fn arms_recollected(
+        &self,
+        targeted: &Protocol,
+        online_accuracy: &BTreeMap<Gesture, f64>,
+    ) -> Result<Vec<Arm>, StudyError> {
+        let user = self.user()?;
+        let cued = cued_gestures(targeted, &user.vocabulary, online_accuracy)
+            .map_err(|e| self.step_err("targeted re-collection")(e.to_string()))?;
+        Ok(user
+            .vocabulary
+            .iter()
+            .filter(|(_, v)| v.iter().any(|g| *g != Gesture::Rest && cued.contains(g)))
+            .map(|(arm, _)| *arm)
+            .collect())
+    }
+
+    /// Today's models for `arms` (every arm when empty) from all of today's collection
+    /// sessions, activated.
     fn train(
         &mut self,
         date: NaiveDate,
+        arms: &[Arm],
         on: &mut dyn FnMut(StudyEvent),
     ) -> Result<DayReport, StudyError> {
         let day = self.day;
@@ -529,7 +554,7 @@ impl Study<'_> {
             user: self.cfg.user.clone(),
             date,
             scopes: vec![TrainingScope::Today],
-            arms: Vec::new(),
+            arms: arms.to_vec(),
             config: TrainConfig {
                 threads: self.cfg.train_threads,
                 seed: self.next_seed(),

@@ -10,6 +10,7 @@ pub mod outcome;
 pub mod pilot;
 pub mod practice;
 pub mod schedule;
+pub mod stream_time;
 pub mod task_pilot;
 pub mod wear;
 pub mod workload;
@@ -19,4 +20,5 @@ pub use deployment::{StudyConfig, StudyError, StudyEvent, StudyProtocols, run_st
 pub use motion_follower::MotionFollower;
 pub use outcome::{DayOutcome, StudyOutcome, Summary, TaskOutcome};
 pub use pilot::{AxisGoal, Intent, PilotConfig, ScriptedPilot};
+pub use stream_time::{STREAM_LEAD_S, StreamTime};
 pub use task_pilot::TaskPilot;

@@ -13,12 +13,12 @@
 use crate::autonomy::assist::{AlignState, NavState};
 use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
-use crate::robot::tasks::{Subgoal, Task, Tool};
+use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, Tool};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
 
-/// A gesture user's precision per DOF (m or rad).
+/// A gesture user's precision per DOF (m or rad) when posing and driving.
 pub fn pilot_tolerance(dof: Dof) -> f64 {
     match dof {
         Dof::BaseLinear => 0.03,
@@ -53,6 +53,27 @@ fn monitor_detour(goals: &[AxisGoal]) -> Vec<AxisGoal> {
     out
 }
 
+/// When bringing a point of the gripper (or of what it holds) to a target, the user watches
+/// the point itself, not each joint: lift, arm and base along its heading are each brought
+/// within 1.2 cm, so the point lands within about 2 cm (3-D) — inside every task's criterion
+/// (a straw within 3 cm of the mouth) — where 2–3 cm per joint could leave it 4 cm off. A 100 ms
+/// command slot moves the arm 8 mm, so this is still reachable in pulses.
+const REACH_AXIS_TOL_M: f64 = 0.012;
+
+/// A precise drive (the base pose a reach is planned from, 1 cm in the plan) is driven more
+/// carefully than a transit: within 1.5 cm, because what is left sideways only the arm can take
+/// up, and at the user's face the plan leaves the arm 2 cm of travel (the LiDAR monitor keeps
+/// the base from coming closer). One 100 ms slot moves the base 1 cm in the slowest mode.
+const PRECISE_DRIVE_TOL_M: f64 = 0.015;
+
+fn tolerance_for(subgoal: &Subgoal, dof: Dof) -> f64 {
+    match (subgoal, dof) {
+        (Subgoal::ReachPoint { .. }, Dof::Lift | Dof::Arm | Dof::BaseLinear) => REACH_AXIS_TOL_M,
+        (Subgoal::DriveTo(b), Dof::BaseLinear) if b.tol_m <= 0.01 => PRECISE_DRIVE_TOL_M,
+        _ => pilot_tolerance(dof),
+    }
+}
+
 /// Seconds with nothing outside tolerance before the pilot calls a subgoal done.
 const SETTLE_S: f64 = 0.5;
 
@@ -62,7 +83,7 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     let mut error = subgoal.error(sim);
     if let Subgoal::DriveTo(b) = subgoal {
         let d = (b.x_m - state.base.x_m).hypot(b.y_m - state.base.y_m);
-        if d <= pilot_tolerance(Dof::BaseLinear) {
+        if d <= tolerance_for(subgoal, Dof::BaseLinear) {
             // there: only the final heading is left (the bearing to a point a few centimetres
             // away means nothing)
             error = [None; 8];
@@ -76,13 +97,57 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
             Some(AxisGoal {
                 axis: dof,
                 error: error[dof.index()]?,
-                tolerance: pilot_tolerance(dof),
+                tolerance: tolerance_for(subgoal, dof),
                 rate: state.velocity[dof.index()],
             })
         })
         .collect();
     goals.sort_by(|a, b| (b.error.abs() / b.tolerance).total_cmp(&(a.error.abs() / a.tolerance)));
     goals
+}
+
+/// How far inside the arm's travel (m) the user re-drives the base for when a reach is out of
+/// it: just enough to reach with some room (the base moves at least 5 cm, more than the
+/// pilot's precision), not to mid-travel — at the user's face that would take the base into the
+/// LiDAR monitor's stop zone.
+const REDRIVE_MARGIN_M: f64 = 0.04;
+/// Re-drives in one trial before the user keeps trying as things are.
+const MAX_REDRIVES: u32 = 3;
+
+/// What a user does when a reach needs more (or less) arm than it has from where the base
+/// stands — the drive before it ended a few centimetres off sideways, and the base only
+/// corrects along its heading: pull the arm in, drive the base to where the point is 4 cm
+/// inside the arm's travel, and reach again. `None` when the reach is within the arm's travel.
+fn redrive(subgoal: &Subgoal, sim: &SimRobot) -> Option<[Subgoal; 2]> {
+    let Subgoal::ReachPoint {
+        point,
+        tool,
+        wrist_rad,
+        ..
+    } = subgoal
+    else {
+        return None;
+    };
+    let (lo, hi) = Dof::Arm.limits().range?;
+    let p_g = tool.in_gripper(sim)?;
+    let base = sim.state().base;
+    let target = nalgebra::Vector3::from(*point);
+    let [yaw, pitch, roll] = *wrist_rad;
+    let (_, arm, _) = kinematics::arm_for_point(&base, yaw, pitch, roll, p_g, target);
+    if (lo - REACH_AXIS_TOL_M..=hi + REACH_AXIS_TOL_M).contains(&arm) {
+        return None;
+    }
+    let arm_to = arm.clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
+    let b = kinematics::base_for_point(base.heading_rad, arm_to, yaw, pitch, roll, p_g, target);
+    Some([
+        Subgoal::PoseArm(ArmTarget {
+            arm_m: Some(0.0),
+            tol_m: pilot_tolerance(Dof::Arm),
+            tol_rad: pilot_tolerance(Dof::WristYaw),
+            ..ArmTarget::default()
+        }),
+        Subgoal::DriveTo(BaseTarget::precise(b)),
+    ])
 }
 
 /// What the user says to name an object: the everyday word first, then a more specific phrase
@@ -179,6 +244,8 @@ pub struct TaskPilot {
     request: Option<AssistRequest>,
     room_runs: Vec<RoomRun>,
     room: RoomUse,
+    /// Re-drives for reaches out of the arm's travel so far.
+    redrives: u32,
 }
 
 impl TaskPilot {
@@ -193,6 +260,7 @@ impl TaskPilot {
             request: None,
             room_runs: Vec::new(),
             room: RoomUse::Idle,
+            redrives: 0,
         }
     }
 
@@ -400,6 +468,27 @@ impl TaskPilot {
         }
     }
 
+    /// Puts a re-drive before the current reach when it is out of the arm's travel.
+    fn redrive_if_out_of_reach(&mut self, sim: &SimRobot) {
+        if self.redrives >= MAX_REDRIVES {
+            return;
+        }
+        let Some(steps) = self.plan.get(self.done).and_then(|g| redrive(g, sim)) else {
+            return;
+        };
+        let at = self.done;
+        self.plan.splice(at..at, steps);
+        for r in &mut self.room_runs {
+            if r.first >= at {
+                r.first += 2;
+                r.last += 2;
+            }
+        }
+        self.redrives += 1;
+        self.settled_since_s = None;
+        self.align = AlignUse::None;
+    }
+
     /// Subgoals done and in the plan.
     pub fn progress(&self) -> (usize, usize) {
         (self.done, self.plan.len())
@@ -443,6 +532,9 @@ impl TaskPilot {
             pilot.update(now_s, live, mode, mapping, if wait { &[] } else { goals });
         };
         let waiting = self.follow_alignment(now_s, align);
+        if !waiting {
+            self.redrive_if_out_of_reach(sim);
+        }
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
             Some(sub) => {
@@ -469,5 +561,89 @@ impl TaskPilot {
             None => Vec::new(),
         };
         update(&mut self.pilot, &goals);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::kinematics::BasePose;
+    use crate::robot::sim::SimConfig;
+    use crate::robot::tasks::Purpose;
+
+    /// A robot at the origin facing +x (the arm reaches towards −y) and a grasp-centre reach at
+    /// `arm_m` of extension from there, at a height the lift can reach.
+    fn reach_at(arm_m: f64) -> (SimRobot, Subgoal) {
+        let sim = SimRobot::with_config(&SimConfig {
+            base: BasePose::new(0.0, 0.0, 0.0),
+            ..SimConfig::default()
+        })
+        .expect("robot");
+        let g = nalgebra::Vector3::new(kinematics::GRASP_CENTRE_X_M, 0.0, 0.0);
+        let from = kinematics::base_for_point(
+            0.0,
+            arm_m,
+            0.0,
+            0.0,
+            0.0,
+            g,
+            nalgebra::Vector3::new(0.5, -0.5, 0.8),
+        );
+        // the point, moved so that from the origin it needs `arm_m`
+        let point = [0.5 - from.x_m, -0.5 - from.y_m, 0.8];
+        let reach = Subgoal::ReachPoint {
+            point,
+            tool: Tool::GraspCentre,
+            tol_m: 0.01,
+            wrist_rad: [0.0; 3],
+            purpose: Purpose::Reach,
+        };
+        (sim, reach)
+    }
+
+    #[test]
+    fn a_reach_beyond_the_arms_travel_is_redriven_to_just_inside_it() {
+        let (sim, within) = reach_at(0.45);
+        assert!(redrive(&within, &sim).is_none());
+        let (sim, beyond) = reach_at(0.58);
+        let Some([Subgoal::PoseArm(retract), Subgoal::DriveTo(b)]) = redrive(&beyond, &sim) else {
+            panic!("no re-drive for a reach 6 cm beyond the arm's travel");
+        };
+        assert_eq!(retract.arm_m, Some(0.0));
+        // from the new base the same point needs the arm 4 cm inside its travel, heading kept
+        let Subgoal::ReachPoint { point, .. } = beyond else {
+            unreachable!()
+        };
+        let g = nalgebra::Vector3::new(kinematics::GRASP_CENTRE_X_M, 0.0, 0.0);
+        let (_, arm, lateral) = kinematics::arm_for_point(
+            &BasePose::new(b.x_m, b.y_m, b.heading_rad),
+            0.0,
+            0.0,
+            0.0,
+            g,
+            nalgebra::Vector3::from(point),
+        );
+        assert!((arm - (0.52 - REDRIVE_MARGIN_M)).abs() < 1e-9, "{arm}");
+        assert!(lateral.abs() < 1e-9, "{lateral}");
+        assert_eq!(b.heading_rad, 0.0);
+    }
+
+    #[test]
+    fn a_reach_is_brought_closer_per_joint_than_a_pose() {
+        let (sim, reach) = reach_at(0.3);
+        let arm = |goals: Vec<AxisGoal>| {
+            goals
+                .into_iter()
+                .find(|g| g.axis == Dof::Arm)
+                .map(|g| g.tolerance)
+        };
+        assert_eq!(arm(goals_for(&reach, &sim)), Some(REACH_AXIS_TOL_M));
+        let pose = Subgoal::PoseArm(ArmTarget {
+            arm_m: Some(0.3),
+            tol_m: 0.01,
+            tol_rad: 0.05,
+            ..ArmTarget::default()
+        });
+        assert_eq!(arm(goals_for(&pose, &sim)), Some(pilot_tolerance(Dof::Arm)));
     }
 }

@@ -1,9 +1,10 @@
-//! Runtime selection of AVX-512 for the element-wise passes.
+//! Runtime selection of AVX-512 or AVX2 for the element-wise passes.
 //!
 //! The crate is built for baseline x86-64, so the compiler vectorises plain loops with 4-lane
-//! SSE2 at best. [`simd_fn!`] compiles a function's body twice, once inside a
+//! SSE2 at best. [`simd_fn!`] compiles a function's body three times, inside a
 //! `#[target_feature(enable = "avx512f")]` wrapper (the body is `#[inline(always)]`, so it is
-//! vectorised 16 lanes wide there) and once for the baseline, and picks one per call.
+//! vectorised 16 lanes wide there), inside an `avx2,fma` one (8 lanes: CPUs without AVX-512,
+//! such as AMD before Zen 4 and many cloud guests) and for the baseline, and picks one per call.
 
 /// Defines a function whose body runs compiled for AVX-512F on CPUs that have it.
 macro_rules! simd_fn {
@@ -20,9 +21,20 @@ macro_rules! simd_fn {
                 fn avx512($($arg: $ty),*) $(-> $ret)? {
                     imp($($arg),*)
                 }
+                #[target_feature(enable = "avx2,fma")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    imp($($arg),*)
+                }
                 if std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: this CPU has the feature `avx512` is compiled for.
                     return unsafe { avx512($($arg),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: this CPU has the features `avx2` is compiled for.
+                    return unsafe { avx2($($arg),*) };
                 }
             }
             imp($($arg),*)

@@ -135,13 +135,7 @@ fn drive(x_m: f64, y_m: f64, heading_rad: f64) -> Subgoal {
 }
 
 fn drive_precise(b: BasePose) -> Subgoal {
-    Subgoal::DriveTo(BaseTarget {
-        x_m: b.x_m,
-        y_m: b.y_m,
-        heading_rad: b.heading_rad,
-        tol_m: 0.01,
-        tol_rad: 0.01,
-    })
+    Subgoal::DriveTo(BaseTarget::precise(b))
 }
 
 fn pose(

@@ -23,6 +23,20 @@ pub struct BaseTarget {
     pub tol_rad: f64,
 }
 
+impl BaseTarget {
+    /// A drive to `pose` with the plans' precise tolerances (1 cm, 0.01 rad): the base pose a
+    /// reach or a grasp is computed from.
+    pub fn precise(pose: kinematics::BasePose) -> BaseTarget {
+        BaseTarget {
+            x_m: pose.x_m,
+            y_m: pose.y_m,
+            heading_rad: pose.heading_rad,
+            tol_m: 0.01,
+            tol_rad: 0.01,
+        }
+    }
+}
+
 /// Joint positions to reach; `None` leaves a joint where it is.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ArmTarget {

@@ -99,7 +99,7 @@ struct ControlState {
     commands: [ArmCommand; 2],
     redon: Option<Donning>,
     /// Commands that take effect at the first block starting at or after their sample
-    /// (`SimControl::set_at`), in the order given.
+    /// (`SimControl::set_at`), applied in sample order.
     scheduled: Vec<(u64, Arm, ArmCommand)>,
 }
 
@@ -131,6 +131,14 @@ impl SimControl {
     /// (deterministic closed-loop runs). A sample already passed applies at the next block.
     pub fn set_at(&self, arm: Arm, cmd: ArmCommand, at_sample: u64) {
         self.lock().scheduled.push((at_sample, arm, cmd));
+    }
+    /// Drops the commands scheduled for `arm` at or after stream sample `from_sample` (a cue
+    /// withdrawn): the ones before it stand, so a run stays deterministic when `from_sample` is
+    /// beyond how far the generator can have run ahead.
+    pub fn cancel_from(&self, arm: Arm, from_sample: u64) {
+        self.lock()
+            .scheduled
+            .retain(|(at, a, _)| *a != arm || *at < from_sample);
     }
     /// Sets both arms.
     pub fn set_both(&self, cmd: ArmCommand) {
@@ -700,8 +708,11 @@ impl SimulatedSleeves {
             let mut st = self.control.lock();
             let t = self.t;
             let due: Vec<(u64, Arm, ArmCommand)> = {
-                let (due, later) = st.scheduled.drain(..).partition(|(at, _, _)| *at <= t);
+                let (mut due, later): (Vec<_>, Vec<_>) =
+                    st.scheduled.drain(..).partition(|(at, _, _)| *at <= t);
                 st.scheduled = later;
+                // the latest command of each arm wins, whatever order they were given in
+                due.sort_by_key(|(at, _, _)| *at);
                 due
             };
             for (_, arm, cmd) in due {
