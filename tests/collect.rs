@@ -80,11 +80,11 @@ fn setup_user_with_mvc(dir: &Path) {
     assert!(out.contains("MVC reference left: wrist-flexion"), "{out}");
 }
 
-/// Exports user P01 into `dir/export`, returned.
-fn export(dir: &Path) -> PathBuf {
-    let out = dir.join("export");
+/// Exports `user` into `dir/export-<user>`, returned.
+fn export(dir: &Path, user: &str) -> PathBuf {
+    let out = dir.join(format!("export-{user}"));
     bin(dir)
-        .args(["export", "--user", "P01", "--out"])
+        .args(["export", "--user", user, "--out"])
         .arg(&out)
         .assert()
         .success();
@@ -150,7 +150,7 @@ fn a_user_is_calibrated_collected_and_exported() {
     );
     assert!(out2.contains("effort band 20-40 % MVC"), "{out2}");
 
-    let export = export(d);
+    let export = export(d, "P01");
     let (header, rows) = csv_rows(&export.join("trials.csv"));
     let col = |name: &str| {
         header
@@ -252,7 +252,7 @@ fn a_session_killed_with_sigkill_resumes_where_it_stopped() {
     assert!(stored_before >= 5, "{out}");
     assert!(out.contains("completed: 20 trials stored"), "{out}");
 
-    let export = export(d);
+    let export = export(d, "P01");
     let (header, rows) = csv_rows(&export.join("trials.csv"));
     let col = |n: &str| header.iter().position(|h| h == n).unwrap();
     let short: Vec<&Vec<String>> = rows
@@ -326,12 +326,7 @@ fn sessions_refuse_what_cannot_work() {
         "{e}"
     );
     // a refused start leaves no half-made session behind
-    let export = d.join("refused");
-    bin(d)
-        .args(["export", "--user", "P02", "--out"])
-        .arg(&export)
-        .assert()
-        .success();
+    let export = export(d, "P02");
     let (_, sessions) = csv_rows(&export.join("sessions.csv"));
     assert!(sessions.is_empty(), "{sessions:?}");
     let bad = d.join("bad.toml");
@@ -407,12 +402,7 @@ fn days_and_recalibrations_are_logged_and_exported() {
     assert!(out.contains("1 recalibrations"), "{out}");
     let e = stderr_of_failure(bin(d).args(["recalibrate", "--user", "P03", "--reason", "boredom"]));
     assert!(e.contains("boredom") && e.contains("sleeve-shift"), "{e}");
-    let export = d.join("x");
-    bin(d)
-        .args(["export", "--user", "P03", "--out"])
-        .arg(&export)
-        .assert()
-        .success();
+    let export = export(d, "P03");
     let profile = std::fs::read_to_string(export.join("profile.json")).unwrap();
     assert!(
         profile.contains("sleeve-shift")
@@ -437,7 +427,7 @@ fn the_same_seed_gives_the_same_session() {
             .args(["--headless", "--date", "2026-12-14", "--no-redo"])
             .args(["--speed", speed]);
         c.assert().success();
-        std::fs::read_to_string(export(d).join("windows.csv")).unwrap()
+        std::fs::read_to_string(export(d, "P01").join("windows.csv")).unwrap()
     };
     let paced = windows("200");
     assert!(
