@@ -40,6 +40,15 @@ pub struct FollowerConfig {
     pub seed: u64,
 }
 
+impl FollowerConfig {
+    /// One reaction time (s) from the log-normal of this configuration.
+    pub fn reaction_s(&self, rng: &mut Xoshiro256PlusPlus) -> f64 {
+        LogNormal::new(self.reaction_median_s.ln(), self.reaction_sigma_ln)
+            .map(|d| d.sample(rng))
+            .unwrap_or(self.reaction_median_s)
+    }
+}
+
 impl Default for FollowerConfig {
     fn default() -> Self {
         FollowerConfig {
@@ -114,12 +123,7 @@ impl CueFollower {
     }
 
     fn reaction(&mut self) -> f64 {
-        LogNormal::new(
-            self.config.reaction_median_s.ln(),
-            self.config.reaction_sigma_ln,
-        )
-        .map(|d| d.sample(&mut self.rng))
-        .unwrap_or(self.config.reaction_median_s)
+        self.config.reaction_s(&mut self.rng)
     }
 
     /// Effort for the hold and whether the user attends to the bar during it.
@@ -211,8 +215,7 @@ impl CueFollower {
                 // relax as soon as the user can; what was planned after that is withdrawn
                 let at = self.stream.reaction_sample(now_s, 0.0);
                 for arm in Arm::BOTH {
-                    self.control.cancel_from(arm, at);
-                    self.control.set_at(arm, ArmCommand::REST, at);
+                    self.control.set_from(arm, ArmCommand::REST, at);
                 }
                 self.next = None;
                 self.holding = [None, None];

@@ -7,7 +7,7 @@
 //! exact stream sample, so the same seed gives the same test.
 
 use rand::SeedableRng;
-use rand_distr::{Distribution, LogNormal, Normal};
+use rand_distr::{Distribution, Normal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::cue_follower::FollowerConfig;
@@ -43,12 +43,7 @@ impl MotionFollower {
     }
 
     fn reaction_s(&mut self) -> f64 {
-        LogNormal::new(
-            self.config.reaction_median_s.ln(),
-            self.config.reaction_sigma_ln,
-        )
-        .map(|d| d.sample(&mut self.rng))
-        .unwrap_or(self.config.reaction_median_s)
+        self.config.reaction_s(&mut self.rng)
     }
 
     /// Reacts to what the engine did at `now_ms`.
@@ -75,14 +70,12 @@ impl MotionFollower {
                 let reaction = self.reaction_s();
                 let at = self.stream.reaction_sample(now_ms / 1000.0, reaction);
                 // a start still pending belongs to the motion that just ended
-                self.control.cancel_from(result.arm, at);
-                self.control.set_at(result.arm, ArmCommand::REST, at);
+                self.control.set_from(result.arm, ArmCommand::REST, at);
             }
             MotionEvent::Cancelled => {
                 let at = self.stream.reaction_sample(now_ms / 1000.0, 0.0);
                 for arm in Arm::BOTH {
-                    self.control.cancel_from(arm, at);
-                    self.control.set_at(arm, ArmCommand::REST, at);
+                    self.control.set_from(arm, ArmCommand::REST, at);
                 }
             }
             MotionEvent::MotionStarted { .. } | MotionEvent::Finished { .. } => {}

@@ -132,13 +132,14 @@ impl SimControl {
     pub fn set_at(&self, arm: Arm, cmd: ArmCommand, at_sample: u64) {
         self.lock().scheduled.push((at_sample, arm, cmd));
     }
-    /// Drops the commands scheduled for `arm` at or after stream sample `from_sample` (a cue
-    /// withdrawn): the ones before it stand, so a run stays deterministic when `from_sample` is
-    /// beyond how far the generator can have run ahead.
-    pub fn cancel_from(&self, arm: Arm, from_sample: u64) {
-        self.lock()
-            .scheduled
+    /// `arm` attempts `cmd` from stream sample `from_sample` on, instead of whatever was
+    /// scheduled for it from then (a cue withdrawn): commands before it stand, so a run stays
+    /// deterministic when `from_sample` is beyond how far the generator can have run ahead.
+    pub fn set_from(&self, arm: Arm, cmd: ArmCommand, from_sample: u64) {
+        let mut st = self.lock();
+        st.scheduled
             .retain(|(at, a, _)| *a != arm || *at < from_sample);
+        st.scheduled.push((from_sample, arm, cmd));
     }
     /// Sets both arms.
     pub fn set_both(&self, cmd: ArmCommand) {
