@@ -91,14 +91,34 @@ fn check_consistent(a: &Value) {
     assert!(m.iter().all(|r| r.iter().sum::<u64>() > 0), "{m:?}");
 }
 
+/// Runs `a` and `b` at once: the two users' collections and trainings are independent, and
+/// each alone leaves part of the two cores idle. (Each user has a database of its own: one
+/// database is open in one process at a time.)
+fn both<A: Send, B: Send>(a: impl FnOnce() -> A + Send, b: impl FnOnce() -> B + Send) -> (A, B) {
+    std::thread::scope(|s| {
+        let a = s.spawn(a);
+        let b = b();
+        (a.join().expect("first job panicked"), b)
+    })
+}
+
 #[test]
 fn the_default_participant_trains_to_the_papers_accuracy_and_five_right_gestures_are_worse() {
     let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    calibrated_user(d, "p1", "profiles/study-participant.toml", "7");
-    calibrated_user(d, "x1", "profiles/exploratory.toml", "7");
+    let (dp, dx) = (dir.path().join("p1"), dir.path().join("x1"));
+    both(
+        || calibrated_user(&dp, "p1", "profiles/study-participant.toml", "7"),
+        || calibrated_user(&dx, "x1", "profiles/exploratory.toml", "7"),
+    );
 
-    let p1 = json(bin(d).args(["train", "--user", "p1", "--format", "json"]));
+    let (p1, x1) = both(
+        || json(bin(&dp).args(["train", "--user", "p1", "--format", "json"])),
+        || {
+            json(bin(&dx).args([
+                "train", "--user", "x1", "--arm", "right", "--format", "json",
+            ]))
+        },
+    );
     assert_eq!(p1["day"], "2026-03-02");
     let (left, right3) = (arm(&p1, "left"), arm(&p1, "right"));
     check_consistent(left);
@@ -117,9 +137,6 @@ fn the_default_participant_trains_to_the_papers_accuracy_and_five_right_gestures
     );
     assert_eq!(left["activated"], true);
 
-    let x1 = json(bin(d).args([
-        "train", "--user", "x1", "--arm", "right", "--format", "json",
-    ]));
     let right5 = arm(&x1, "right");
     check_consistent(right5);
     assert_eq!(right5["classes"].as_array().unwrap().len(), 5);
@@ -129,8 +146,46 @@ fn the_default_participant_trains_to_the_papers_accuracy_and_five_right_gestures
         accuracy(right5),
         accuracy(right3)
     );
+}
 
-    // Stored, active, and an earlier model can be reactivated.
+/// Writes a shipped protocol shortened for a quick session (cue 0.5 s, hold 1.5 s keeping 1 s,
+/// rest 0.5 s; the daily one with 2 sets × 2 repetitions): enough windows to train on.
+fn quick_protocol(dir: &Path, shipped: &str) -> PathBuf {
+    let text = std::fs::read_to_string(repo(shipped))
+        .unwrap()
+        .replace("cue_s = 3.0", "cue_s = 0.5")
+        .replace("hold_s = 5.0", "hold_s = 1.5")
+        .replace("keep_s = 4.0", "keep_s = 1.0")
+        .replace("rest_s = 2.0", "rest_s = 0.5")
+        .replace("rest_s = 3.0", "rest_s = 0.5")
+        .replace("sets = 5", "sets = 2")
+        .replace("repetitions = 3", "repetitions = 2");
+    let p = dir.join(Path::new(shipped).file_name().unwrap());
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    bin(d)
+        .args(["user", "create", "--id", "p1", "--template"])
+        .arg(repo("profiles/study-participant.toml"))
+        .assert()
+        .success();
+    for shipped in ["sessions/mvc.toml", "sessions/daily-calibration.toml"] {
+        bin(d)
+            .args(["collect", "--user", "p1", "--headless", "--speed", "100"])
+            .args(["--no-recording", "--date", "2026-03-02", "--protocol"])
+            .arg(quick_protocol(d, shipped))
+            .assert()
+            .success();
+    }
+    let first = json(bin(d).args(["train", "--user", "p1", "--format", "json"]));
+    assert_eq!(arm(&first, "left")["activated"], true);
+    let first_left = arm(&first, "left")["model_id"].as_u64().unwrap();
+
     let again = json(bin(d).args([
         "train",
         "--user",
@@ -144,30 +199,31 @@ fn the_default_participant_trains_to_the_papers_accuracy_and_five_right_gestures
         "json",
     ]));
     let new_id = arm(&again, "left")["model_id"].as_u64().unwrap();
+    assert_ne!(new_id, first_left);
     assert_eq!(arm(&again, "left")["activated"], false);
+    let active = |models: &Value| -> Vec<u64> {
+        models
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|m| m["active"] == true)
+            .map(|m| m["id"].as_u64().unwrap())
+            .collect()
+    };
     let models = json(bin(d).args(["model", "list", "--user", "p1", "--format", "json"]));
-    let active: Vec<u64> = models
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|m| m["active"] == true)
-        .map(|m| m["id"].as_u64().unwrap())
-        .collect();
-    assert_eq!(active.len(), 2, "one active model per arm: {models}");
-    assert!(!active.contains(&new_id));
+    assert_eq!(models.as_array().unwrap().len(), 3, "{models}");
+    let before = active(&models);
+    assert_eq!(before.len(), 2, "one active model per arm: {models}");
+    assert!(before.contains(&first_left) && !before.contains(&new_id));
     bin(d)
         .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
         .arg(new_id.to_string())
         .assert()
         .success();
     let models = json(bin(d).args(["model", "list", "--user", "p1", "--format", "json"]));
-    assert!(
-        models
-            .as_array()
-            .unwrap()
-            .iter()
-            .any(|m| m["id"].as_u64() == Some(new_id) && m["active"] == true)
-    );
+    let after = active(&models);
+    assert_eq!(after.len(), 2, "{models}");
+    assert!(after.contains(&new_id) && !after.contains(&first_left));
 }
 
 #[test]

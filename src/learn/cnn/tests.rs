@@ -192,6 +192,51 @@ fn conv_forward_and_gradients_match_reference() {
     }
 }
 
+#[test]
+fn conv_kernels_match_reference_over_several_input_channel_passes() {
+    // 40 input channels: more than one pass of the direct kernels' 32-channel blocks (their
+    // accumulate path); 7 output channels: a partial tile of the forward
+    // kernel's 4 and of the weight gradient's 2.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let (b, ci, co) = (2, 40, 7);
+    let n = b * INPUT_LEN;
+    let x = rand_vec(&mut rng, b * ci * INPUT_LEN, 1.0);
+    let w = rand_vec(&mut rng, co * ci * 9, 0.2);
+    let bias = rand_vec(&mut rng, co, 0.5);
+    let r = rand_vec(&mut rng, b * co * INPUT_LEN, 1.0);
+    let (xc, rc) = (to_channel_major(&x, ci, b), to_channel_major(&r, co, b));
+    let want = ref_conv(&x, &w, &bias, b, ci);
+    let loss = |x: &[f64], w: &[f64]| {
+        let y = ref_conv(x, w, &bias, b, ci);
+        y.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>()
+    };
+    // Entries spread over channels, rows and both grid edges.
+    let xi: Vec<usize> = (0..x.len()).step_by(331).collect();
+    let wi: Vec<usize> = (0..w.len()).step_by(37).collect();
+    let nx = numeric_grad(&|v| loss(v, &w), &x, &xi, 1e-3);
+    let nw = numeric_grad(&|v| loss(&x, v), &w, &wi, 1e-3);
+    for (mut fwd, mut wt) in conv_implementations()
+        .into_iter()
+        .zip(conv_implementations())
+    {
+        let mut scratch = conv::Scratch::default();
+        fwd.set_forward(&f32s(&w), co, ci);
+        let mut y = vec![0.0f32; co * n];
+        conv::forward(&fwd, Some(&f32s(&bias)), &xc, b, &mut y, &mut scratch);
+        assert_close("conv forward", &to_nchw(&y, co, b), &want, 1e-4);
+        wt.set_input_grad(&f32s(&w), co, ci);
+        let mut dx = vec![0.0f32; ci * n];
+        conv::backward_input(&wt, &rc, b, &mut dx, &mut scratch);
+        let dx = to_nchw(&dx, ci, b);
+        let dx: Vec<f64> = xi.iter().map(|&i| dx[i]).collect();
+        assert_close("conv dx", &dx, &nx, 1e-3);
+        let (mut dw, mut db) = (vec![0.0f32; w.len()], vec![0.0f32; co]);
+        conv::backward_params(&fwd, &rc, &xc, b, (&mut dw, &mut db), &mut scratch);
+        let dw: Vec<f64> = wi.iter().map(|&i| dw[i] as f64).collect();
+        assert_close("conv dW", &dw, &nw, 1e-3);
+    }
+}
+
 fn check_conv(mut fwd: conv::Weights, wt: &mut conv::Weights) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
     let (b, ci, co) = (2, 2, 3);
