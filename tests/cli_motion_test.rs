@@ -2,37 +2,19 @@
 //! a Motion Test with the centroid baseline, consistent metrics in the JSON record, clear errors,
 //! and targeted re-collection planning the gestures the test found least accurate.
 
+mod common;
+
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use assert_cmd::Command;
+use common::{quick_protocol, repo};
 use myoteleop::gesture::Gesture;
 
 fn bin(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("myoteleop").unwrap();
     c.env("MYOTELEOP_DB", dir.join("data").join("myoteleop.db"));
     c
-}
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-/// A shipped protocol with short phases and `sets` × `reps`, written into `dir`.
-fn quick(dir: &Path, name: &str, sets: u32, reps: u32) -> PathBuf {
-    let text = std::fs::read_to_string(repo(&format!("sessions/{name}"))).unwrap();
-    let text = text
-        .replace("cue_s = 3.0", "cue_s = 0.5")
-        .replace("hold_s = 5.0", "hold_s = 1.5")
-        .replace("keep_s = 4.0", "keep_s = 1.0")
-        .replace("rest_s = 2.0", "rest_s = 0.5")
-        .replace("rest_s = 3.0", "rest_s = 0.5")
-        .replace("sets = 5", &format!("sets = {sets}"))
-        .replace("sets = 3", &format!("sets = {sets}"))
-        .replace("repetitions = 3", &format!("repetitions = {reps}"));
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 fn ok(cmd: &mut Command) -> String {
@@ -55,7 +37,7 @@ fn calibrate(d: &Path) {
     for (protocol, sets, reps) in [("mvc.toml", 1, 1), ("daily-calibration.toml", 2, 2)] {
         ok(bin(d)
             .args(["collect", "--user", "P01", "--protocol"])
-            .arg(quick(d, protocol, sets, reps))
+            .arg(quick_protocol(d, protocol, sets, reps))
             .args(QUICK_ARGS));
     }
 }
@@ -199,7 +181,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let expected: Vec<&str> = ranked.iter().take(2).map(|(g, _)| g.name()).collect();
     let out = ok(bin(d)
         .args(["collect", "--user", "P01", "--protocol"])
-        .arg(quick(d, "targeted-recollection.toml", 1, 1))
+        .arg(quick_protocol(d, "targeted-recollection.toml", 1, 1))
         .args(QUICK_ARGS));
     assert!(out.contains("3 trials"), "{out}");
     for g in &expected {

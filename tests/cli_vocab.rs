@@ -2,9 +2,12 @@
 //! sleeves, then the matrix and choice as JSON — checked against the objective recomputed here
 //! from the printed matrix — overrides, applying, and the one-line errors.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
+use common::{quick_protocol, repo};
 use serde_json::Value;
 
 fn db(dir: &Path) -> PathBuf {
@@ -15,27 +18,6 @@ fn bin(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("myoteleop").unwrap();
     c.env("MYOTELEOP_DB", db(dir));
     c
-}
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
-}
-
-/// A shipped protocol with short phases (cue 0.5 s, hold 1.5 s keeping 1 s, rest 0.5 s) and
-/// one set of one repetition, written into `dir`.
-fn quick(dir: &Path, name: &str) -> PathBuf {
-    let text = std::fs::read_to_string(repo(&format!("sessions/{name}")))
-        .unwrap()
-        .replace("cue_s = 3.0", "cue_s = 0.5")
-        .replace("hold_s = 5.0", "hold_s = 1.5")
-        .replace("keep_s = 4.0", "keep_s = 1.0")
-        .replace("rest_s = 2.0", "rest_s = 0.5")
-        .replace("rest_s = 3.0", "rest_s = 0.5")
-        .replace("sets = 2", "sets = 1")
-        .replace("repetitions = 2", "repetitions = 1");
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
 }
 
 fn stdout(cmd: &mut Command) -> String {
@@ -63,7 +45,7 @@ fn screened_user(d: &Path) {
         out = stdout(
             bin(d)
                 .args(["collect", "--user", "p1", "--protocol"])
-                .arg(quick(d, protocol))
+                .arg(quick_protocol(d, protocol, 1, 1))
                 .args(["--headless", "--speed", "100", "--date", DAY]),
         );
     }

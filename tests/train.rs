@@ -5,19 +5,18 @@
 //! The quality thresholds are the (paper: 90.9 % left with five gestures, 98.0 % right
 //! with three; right with five clearly worse); the simulator is never tuned by these tests.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 
 use assert_cmd::Command;
+use common::{quick_protocol, repo};
 use serde_json::Value;
 
 fn bin(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("myoteleop").unwrap();
     c.env("MYOTELEOP_DB", dir.join("data").join("myoteleop.db"));
     c
-}
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
 
 fn json(cmd: &mut Command) -> Value {
@@ -148,23 +147,6 @@ fn the_default_participant_trains_to_the_papers_accuracy_and_five_right_gestures
     );
 }
 
-/// Writes a shipped protocol shortened for a quick session (cue 0.5 s, hold 1.5 s keeping 1 s,
-/// rest 0.5 s; the daily one with 2 sets × 2 repetitions): enough windows to train on.
-fn quick_protocol(dir: &Path, shipped: &str) -> PathBuf {
-    let text = std::fs::read_to_string(repo(shipped))
-        .unwrap()
-        .replace("cue_s = 3.0", "cue_s = 0.5")
-        .replace("hold_s = 5.0", "hold_s = 1.5")
-        .replace("keep_s = 4.0", "keep_s = 1.0")
-        .replace("rest_s = 2.0", "rest_s = 0.5")
-        .replace("rest_s = 3.0", "rest_s = 0.5")
-        .replace("sets = 5", "sets = 2")
-        .replace("repetitions = 3", "repetitions = 2");
-    let p = dir.join(Path::new(shipped).file_name().unwrap());
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() {
     let dir = tempfile::tempdir().unwrap();
@@ -174,11 +156,12 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
         .arg(repo("profiles/study-participant.toml"))
         .assert()
         .success();
-    for shipped in ["sessions/mvc.toml", "sessions/daily-calibration.toml"] {
+    // MVC, then a short daily session (2 sets × 2 repetitions): enough windows to train on.
+    for (protocol, sets, reps) in [("mvc.toml", 1, 1), ("daily-calibration.toml", 2, 2)] {
         bin(d)
             .args(["collect", "--user", "p1", "--headless", "--speed", "100"])
             .args(["--no-recording", "--date", "2026-03-02", "--protocol"])
-            .arg(quick_protocol(d, shipped))
+            .arg(quick_protocol(d, protocol, sets, reps))
             .assert()
             .success();
     }
