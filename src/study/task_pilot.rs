@@ -8,11 +8,13 @@
 //! Tolerances are a gesture user's (3 cm, 0.05 rad for the base; 2 cm for lift and arm;
 //! 0.08 rad for the wrist): coarser than the plan's autonomous tolerances, because a 100 ms
 //! command slot already moves the arm 8 mm. A subgoal is done when the plan says it is reached
-//! or when nothing is left outside the pilot's tolerances for half a second.
+//! or when nothing is left outside the pilot's tolerances for half a second. When the gripper
+//! loses what the plan has it holding, the user starts the task over from where things lie.
 
 use crate::autonomy::assist::{AlignState, NavState};
 use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
+use crate::robot::grasp::Held;
 use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, Tool};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
@@ -113,6 +115,11 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
 const REDRIVE_MARGIN_M: f64 = 0.04;
 /// Re-drives in one trial before the user keeps trying as things are.
 const MAX_REDRIVES: u32 = 3;
+/// Fresh starts in one trial after the gripper lost the object it held or missed it.
+const MAX_REGRASPS: u32 = 2;
+/// An aperture (m) the user reads as "open" at a grasp: wider than any graspable object's
+/// width is not needed, only clearly not closed.
+const GRASP_OPEN_M: f64 = 0.03;
 
 /// What a user does when a reach needs more (or less) arm than it has from where the base
 /// stands — the drive before it ended a few centimetres off sideways, and the base only
@@ -234,6 +241,8 @@ enum AlignUse {
 #[derive(Debug)]
 pub struct TaskPilot {
     pilot: ScriptedPilot,
+    /// The task, to plan it again from the scene as it is.
+    task: Task,
     plan: Vec<Subgoal>,
     done: usize,
     settled_since_s: Option<f64>,
@@ -246,12 +255,17 @@ pub struct TaskPilot {
     room: RoomUse,
     /// Re-drives for reaches out of the arm's travel so far.
     redrives: u32,
+    /// Fresh starts after a lost or missed object so far.
+    regrasps: u32,
+    /// The fingers were seen open at the current grasp subgoal.
+    grasp_seen_open: bool,
 }
 
 impl TaskPilot {
     pub fn new(pilot: ScriptedPilot, task: &Task, sim: &SimRobot) -> TaskPilot {
         TaskPilot {
             pilot,
+            task: task.clone(),
             plan: task.plan(sim),
             done: 0,
             settled_since_s: None,
@@ -261,6 +275,8 @@ impl TaskPilot {
             room_runs: Vec::new(),
             room: RoomUse::Idle,
             redrives: 0,
+            regrasps: 0,
+            grasp_seen_open: false,
         }
     }
 
@@ -489,6 +505,61 @@ impl TaskPilot {
         self.align = AlignUse::None;
     }
 
+    /// The object the done part of the plan has the robot holding now: grasped, not yet
+    /// released.
+    fn should_hold(&self) -> Option<ObjectId> {
+        let mut held = None;
+        for g in &self.plan[..self.done.min(self.plan.len())] {
+            match g {
+                Subgoal::Grasp { object } => held = *object,
+                Subgoal::Release => held = None,
+                _ => {}
+            }
+        }
+        held
+    }
+
+    /// Whether the fingers, seen open at the current grasp of an object, closed on nothing
+    /// (when they take hold they stop at the object's width).
+    fn missed_grasp(&mut self, sim: &SimRobot) -> Option<ObjectId> {
+        let Some(Subgoal::Grasp { object: Some(id) }) = self.plan.get(self.done) else {
+            self.grasp_seen_open = false;
+            return None;
+        };
+        let aperture_m = sim.state().joints.gripper_m;
+        if sim.held().is_some() {
+            return None;
+        }
+        if aperture_m > GRASP_OPEN_M {
+            self.grasp_seen_open = true;
+        }
+        (self.grasp_seen_open && aperture_m <= pilot_tolerance(Dof::Gripper)).then_some(*id)
+    }
+
+    /// What a user does on seeing the gripper lose the object it carried (a misdecoded
+    /// gripper command opens it, and the object falls), or close on nothing: plans the task
+    /// again from where the object now lies and starts over. Not while the robot follows a
+    /// room path: that plan's room runs would no longer match.
+    fn regrasp_if_lost(&mut self, sim: &SimRobot) {
+        if self.regrasps >= MAX_REGRASPS || !self.room_runs.is_empty() {
+            return;
+        }
+        let lost = self
+            .should_hold()
+            .filter(|&id| !matches!(sim.held(), Some(Held::Object { id: h, .. }) if h == id));
+        let Some(id) = lost.or_else(|| self.missed_grasp(sim)) else {
+            return;
+        };
+        tracing::debug!(object = ?id, at = self.done, "object lost or missed: planning again");
+        self.plan = self.task.plan(sim);
+        self.done = 0;
+        self.settled_since_s = None;
+        self.redrives = 0;
+        self.grasp_seen_open = false;
+        self.align = self.align_use(0);
+        self.regrasps += 1;
+    }
+
     /// Subgoals done and in the plan.
     pub fn progress(&self) -> (usize, usize) {
         (self.done, self.plan.len())
@@ -533,6 +604,7 @@ impl TaskPilot {
         };
         let waiting = self.follow_alignment(now_s, align);
         if !waiting {
+            self.regrasp_if_lost(sim);
             self.redrive_if_out_of_reach(sim);
         }
         let goals = match self.plan.get(self.done) {
@@ -626,6 +698,82 @@ mod tests {
         assert!((arm - (0.52 - REDRIVE_MARGIN_M)).abs() < 1e-9, "{arm}");
         assert!(lateral.abs() < 1e-9, "{lateral}");
         assert_eq!(b.heading_rad, 0.0);
+    }
+
+    #[test]
+    fn losing_the_carried_cup_starts_the_task_over_a_bounded_number_of_times() {
+        use crate::robot::tasks::TaskId;
+        use crate::signal::sim::SimControl;
+        use crate::study::pilot::PilotConfig;
+
+        let task = Task::new(TaskId::DrinkFromCup, 1);
+        let sim = task.start().expect("robot");
+        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
+        let mut tp = TaskPilot::new(pilot, &task, &sim);
+        let grasp = tp
+            .plan
+            .iter()
+            .position(|g| {
+                matches!(
+                    g,
+                    Subgoal::Grasp {
+                        object: Some(ObjectId::Cup)
+                    }
+                )
+            })
+            .expect("the cup task grasps the cup");
+        // before the grasp nothing is missing
+        tp.done = grasp;
+        tp.regrasp_if_lost(&sim);
+        assert_eq!(tp.progress().0, grasp);
+        // past it with an empty gripper (the cup fell): plan again, from the start
+        for n in 1..=MAX_REGRASPS {
+            tp.done = grasp + 2;
+            tp.regrasp_if_lost(&sim);
+            assert_eq!(tp.progress(), (0, task.plan(&sim).len()), "start {n}");
+        }
+        // then the user keeps trying as things are
+        tp.done = grasp + 2;
+        tp.regrasp_if_lost(&sim);
+        assert_eq!(tp.progress().0, grasp + 2);
+    }
+
+    #[test]
+    fn fingers_closed_on_nothing_at_a_grasp_start_the_task_over() {
+        use crate::robot::tasks::TaskId;
+        use crate::signal::sim::SimControl;
+        use crate::study::pilot::PilotConfig;
+
+        let task = Task::new(TaskId::DrinkFromCup, 1);
+        let with_gripper = |gripper_m: f64| {
+            let mut cfg = task.setup.clone();
+            cfg.joints.gripper_m = gripper_m;
+            SimRobot::with_config(&cfg).expect("robot")
+        };
+        let (open, closed) = (with_gripper(0.09), with_gripper(0.0));
+        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
+        let mut tp = TaskPilot::new(pilot, &task, &open);
+        let grasp = tp
+            .plan
+            .iter()
+            .position(|g| {
+                matches!(
+                    g,
+                    Subgoal::Grasp {
+                        object: Some(ObjectId::Cup)
+                    }
+                )
+            })
+            .expect("the cup task grasps the cup");
+        // arriving at the grasp with the fingers closed is not a miss: they have not closed yet
+        tp.done = grasp;
+        tp.regrasp_if_lost(&closed);
+        assert_eq!(tp.progress().0, grasp);
+        // open, then closed with nothing in them: a miss
+        tp.regrasp_if_lost(&open);
+        assert_eq!(tp.progress().0, grasp);
+        tp.regrasp_if_lost(&closed);
+        assert_eq!(tp.progress().0, 0);
     }
 
     #[test]
