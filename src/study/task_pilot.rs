@@ -700,16 +700,13 @@ mod tests {
         assert_eq!(b.heading_rad, 0.0);
     }
 
-    #[test]
-    fn losing_the_carried_cup_starts_the_task_over_a_bounded_number_of_times() {
-        use crate::robot::tasks::TaskId;
+    /// A pilot of `task` on `sim`, and the index of the cup's grasp in its plan.
+    fn cup_pilot(task: &Task, sim: &SimRobot) -> (TaskPilot, usize) {
         use crate::signal::sim::SimControl;
         use crate::study::pilot::PilotConfig;
 
-        let task = Task::new(TaskId::DrinkFromCup, 1);
-        let sim = task.start().expect("robot");
         let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
-        let mut tp = TaskPilot::new(pilot, &task, &sim);
+        let tp = TaskPilot::new(pilot, task, sim);
         let grasp = tp
             .plan
             .iter()
@@ -721,7 +718,15 @@ mod tests {
                     }
                 )
             })
-            .expect("the cup task grasps the cup");
+            .expect("the task grasps the cup");
+        (tp, grasp)
+    }
+
+    #[test]
+    fn losing_the_carried_cup_starts_the_task_over_a_bounded_number_of_times() {
+        let task = Task::new(crate::robot::tasks::TaskId::DrinkFromCup, 1);
+        let sim = task.start().expect("robot");
+        let (mut tp, grasp) = cup_pilot(&task, &sim);
         // before the grasp nothing is missing
         tp.done = grasp;
         tp.regrasp_if_lost(&sim);
@@ -740,31 +745,14 @@ mod tests {
 
     #[test]
     fn fingers_closed_on_nothing_at_a_grasp_start_the_task_over() {
-        use crate::robot::tasks::TaskId;
-        use crate::signal::sim::SimControl;
-        use crate::study::pilot::PilotConfig;
-
-        let task = Task::new(TaskId::DrinkFromCup, 1);
+        let task = Task::new(crate::robot::tasks::TaskId::DrinkFromCup, 1);
         let with_gripper = |gripper_m: f64| {
             let mut cfg = task.setup.clone();
             cfg.joints.gripper_m = gripper_m;
             SimRobot::with_config(&cfg).expect("robot")
         };
         let (open, closed) = (with_gripper(0.09), with_gripper(0.0));
-        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
-        let mut tp = TaskPilot::new(pilot, &task, &open);
-        let grasp = tp
-            .plan
-            .iter()
-            .position(|g| {
-                matches!(
-                    g,
-                    Subgoal::Grasp {
-                        object: Some(ObjectId::Cup)
-                    }
-                )
-            })
-            .expect("the cup task grasps the cup");
+        let (mut tp, grasp) = cup_pilot(&task, &open);
         // arriving at the grasp with the fingers closed is not a miss: they have not closed yet
         tp.done = grasp;
         tp.regrasp_if_lost(&closed);
