@@ -15,7 +15,7 @@ use crate::autonomy::assist::{AlignState, NavState};
 use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
 use crate::robot::grasp::Held;
-use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, Tool};
+use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, TaskId, Tool, library};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
@@ -242,7 +242,7 @@ enum AlignUse {
 pub struct TaskPilot {
     pilot: ScriptedPilot,
     /// The task, to plan it again from the scene as it is.
-    task: Task,
+    task: TaskId,
     plan: Vec<Subgoal>,
     done: usize,
     settled_since_s: Option<f64>,
@@ -265,7 +265,7 @@ impl TaskPilot {
     pub fn new(pilot: ScriptedPilot, task: &Task, sim: &SimRobot) -> TaskPilot {
         TaskPilot {
             pilot,
-            task: task.clone(),
+            task: task.id,
             plan: task.plan(sim),
             done: 0,
             settled_since_s: None,
@@ -551,7 +551,7 @@ impl TaskPilot {
             return;
         };
         tracing::debug!(object = ?id, at = self.done, "object lost or missed: planning again");
-        self.plan = self.task.plan(sim);
+        self.plan = library::plan(self.task, sim);
         self.done = 0;
         self.settled_since_s = None;
         self.redrives = 0;
@@ -724,7 +724,7 @@ mod tests {
 
     #[test]
     fn losing_the_carried_cup_starts_the_task_over_a_bounded_number_of_times() {
-        let task = Task::new(crate::robot::tasks::TaskId::DrinkFromCup, 1);
+        let task = Task::new(TaskId::DrinkFromCup, 1);
         let sim = task.start().expect("robot");
         let (mut tp, grasp) = cup_pilot(&task, &sim);
         // before the grasp nothing is missing
@@ -745,7 +745,7 @@ mod tests {
 
     #[test]
     fn fingers_closed_on_nothing_at_a_grasp_start_the_task_over() {
-        let task = Task::new(crate::robot::tasks::TaskId::DrinkFromCup, 1);
+        let task = Task::new(TaskId::DrinkFromCup, 1);
         let with_gripper = |gripper_m: f64| {
             let mut cfg = task.setup.clone();
             cfg.joints.gripper_m = gripper_m;
