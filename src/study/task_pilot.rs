@@ -121,11 +121,32 @@ const MAX_REGRASPS: u32 = 2;
 /// width is not needed, only clearly not closed.
 const GRASP_OPEN_M: f64 = 0.03;
 
+/// How far behind the re-driven base pose (m, along its heading) the user backs off to come at
+/// it straight. A differential base cannot step sideways: driving to a pose a few centimetres
+/// to the side means turning towards it, which at the user's face points the base at the
+/// wheelchair, where the LiDAR monitor holds it (a replayed cup trial was held there for 430 s,
+/// stopped 95 times). From 30 cm behind, the last leg is within about 10° of the heading.
+const REDRIVE_BACK_M: f64 = 0.3;
+
+/// The arm pulled in, before the base moves under a reach.
+fn retract() -> Subgoal {
+    Subgoal::PoseArm(ArmTarget {
+        arm_m: Some(0.0),
+        tol_m: pilot_tolerance(Dof::Arm),
+        tol_rad: pilot_tolerance(Dof::WristYaw),
+        ..ArmTarget::default()
+    })
+}
+
 /// What a user does when a reach needs more (or less) arm than it has from where the base
-/// stands — the drive before it ended a few centimetres off sideways, and the base only
-/// corrects along its heading: pull the arm in, drive the base to where the point is 4 cm
-/// inside the arm's travel, and reach again. `None` when the reach is within the arm's travel.
-fn redrive(subgoal: &Subgoal, sim: &SimRobot) -> Option<[Subgoal; 2]> {
+/// stands, the plan's reach having been planned at `heading_rad`. If the base is only turned
+/// off that heading (a turn that overshot, and from the turned base the point is out of the arm's
+/// travel) and squaring it up is enough: pull the arm in and turn back in place. Otherwise the drive
+/// before ended a few centimetres off sideways, and the base only corrects along its heading:
+/// pull the arm in, back off to [`REDRIVE_BACK_M`] behind the pose where the point is 4 cm
+/// inside the arm's travel, and drive to that pose straight. `None` when the reach is within
+/// the arm's travel.
+fn redrive(subgoal: &Subgoal, heading_rad: f64, sim: &SimRobot) -> Option<Vec<Subgoal>> {
     let Subgoal::ReachPoint {
         point,
         tool,
@@ -140,19 +161,42 @@ fn redrive(subgoal: &Subgoal, sim: &SimRobot) -> Option<[Subgoal; 2]> {
     let base = sim.state().base;
     let target = nalgebra::Vector3::from(*point);
     let [yaw, pitch, roll] = *wrist_rad;
-    let (_, arm, _) = kinematics::arm_for_point(&base, yaw, pitch, roll, p_g, target);
-    if (lo - REACH_AXIS_TOL_M..=hi + REACH_AXIS_TOL_M).contains(&arm) {
+    let arm_at =
+        |b: &kinematics::BasePose| kinematics::arm_for_point(b, yaw, pitch, roll, p_g, target).1;
+    let in_travel = |arm: f64| (lo - REACH_AXIS_TOL_M..=hi + REACH_AXIS_TOL_M).contains(&arm);
+    let arm_m = arm_at(&base);
+    if in_travel(arm_m) {
         return None;
     }
-    let arm_to = arm.clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
-    let b = kinematics::base_for_point(base.heading_rad, arm_to, yaw, pitch, roll, p_g, target);
-    Some([
-        Subgoal::PoseArm(ArmTarget {
-            arm_m: Some(0.0),
-            tol_m: pilot_tolerance(Dof::Arm),
-            tol_rad: pilot_tolerance(Dof::WristYaw),
-            ..ArmTarget::default()
-        }),
+    tracing::debug!(
+        arm_m,
+        base = ?(base.x_m, base.y_m, base.heading_rad),
+        heading_rad,
+        p_g = ?(p_g.x, p_g.y, p_g.z),
+        "reach out of the arm's travel: re-driving"
+    );
+    let squared = kinematics::BasePose::new(base.x_m, base.y_m, heading_rad);
+    let turned = kinematics::wrap_pi(base.heading_rad - heading_rad).abs()
+        > pilot_tolerance(Dof::BaseAngular);
+    if turned && in_travel(arm_at(&squared)) {
+        return Some(vec![
+            retract(),
+            Subgoal::DriveTo(BaseTarget::precise(squared)),
+        ]);
+    }
+    let arm_to = arm_at(&squared).clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
+    let b = kinematics::base_for_point(heading_rad, arm_to, yaw, pitch, roll, p_g, target);
+    let (s, c) = heading_rad.sin_cos();
+    let back = BaseTarget {
+        x_m: b.x_m - REDRIVE_BACK_M * c,
+        y_m: b.y_m - REDRIVE_BACK_M * s,
+        heading_rad,
+        tol_m: pilot_tolerance(Dof::BaseLinear),
+        tol_rad: pilot_tolerance(Dof::BaseAngular),
+    };
+    Some(vec![
+        retract(),
+        Subgoal::DriveTo(back),
         Subgoal::DriveTo(BaseTarget::precise(b)),
     ])
 }
@@ -489,15 +533,28 @@ impl TaskPilot {
         if self.redrives >= MAX_REDRIVES {
             return;
         }
-        let Some(steps) = self.plan.get(self.done).and_then(|g| redrive(g, sim)) else {
+        // the heading the plan drove to for this reach
+        let heading_rad = self.plan[..self.done]
+            .iter()
+            .rev()
+            .find_map(|g| match g {
+                Subgoal::DriveTo(b) => Some(b.heading_rad),
+                _ => None,
+            })
+            .unwrap_or(sim.state().base.heading_rad);
+        let Some(steps) = self
+            .plan
+            .get(self.done)
+            .and_then(|g| redrive(g, heading_rad, sim))
+        else {
             return;
         };
-        let at = self.done;
+        let (at, n) = (self.done, steps.len());
         self.plan.splice(at..at, steps);
         for r in &mut self.room_runs {
             if r.first >= at {
-                r.first += 2;
-                r.last += 2;
+                r.first += n;
+                r.last += n;
             }
         }
         self.redrives += 1;
@@ -643,11 +700,12 @@ mod tests {
     use crate::robot::sim::SimConfig;
     use crate::robot::tasks::Purpose;
 
-    /// A robot at the origin facing +x (the arm reaches towards −y) and a grasp-centre reach at
-    /// `arm_m` of extension from there, at a height the lift can reach.
-    fn reach_at(arm_m: f64) -> (SimRobot, Subgoal) {
+    /// A robot at the origin turned `heading_rad` from +x, and a grasp-centre reach that needs
+    /// `arm_m` of extension from the origin facing +x (the arm reaches towards −y), at a height
+    /// the lift can reach.
+    fn reach_at(arm_m: f64, heading_rad: f64) -> (SimRobot, Subgoal) {
         let sim = SimRobot::with_config(&SimConfig {
-            base: BasePose::new(0.0, 0.0, 0.0),
+            base: BasePose::new(0.0, 0.0, heading_rad),
             ..SimConfig::default()
         })
         .expect("robot");
@@ -674,12 +732,18 @@ mod tests {
     }
 
     #[test]
-    fn a_reach_beyond_the_arms_travel_is_redriven_to_just_inside_it() {
-        let (sim, within) = reach_at(0.45);
-        assert!(redrive(&within, &sim).is_none());
-        let (sim, beyond) = reach_at(0.58);
-        let Some([Subgoal::PoseArm(retract), Subgoal::DriveTo(b)]) = redrive(&beyond, &sim) else {
-            panic!("no re-drive for a reach 6 cm beyond the arm's travel");
+    fn a_reach_beyond_the_arms_travel_is_redriven_to_just_inside_it_from_behind() {
+        let (sim, within) = reach_at(0.45, 0.0);
+        assert!(redrive(&within, 0.0, &sim).is_none());
+        let (sim, beyond) = reach_at(0.58, 0.0);
+        let steps = redrive(&beyond, 0.0, &sim).expect("a re-drive for a reach 6 cm beyond");
+        let [
+            Subgoal::PoseArm(retract),
+            Subgoal::DriveTo(back),
+            Subgoal::DriveTo(b),
+        ] = steps[..]
+        else {
+            panic!("not retract, back off, drive: {steps:?}");
         };
         assert_eq!(retract.arm_m, Some(0.0));
         // from the new base the same point needs the arm 4 cm inside its travel, heading kept
@@ -697,7 +761,48 @@ mod tests {
         );
         assert!((arm - (0.52 - REDRIVE_MARGIN_M)).abs() < 1e-9, "{arm}");
         assert!(lateral.abs() < 1e-9, "{lateral}");
-        assert_eq!(b.heading_rad, 0.0);
+        assert_eq!((b.heading_rad, b.tol_m), (0.0, 0.01));
+        // the last leg runs straight along the heading (+x here), from 30 cm behind
+        assert!((b.x_m - back.x_m - REDRIVE_BACK_M).abs() < 1e-12);
+        assert!((b.y_m - back.y_m).abs() < 1e-12);
+        assert_eq!(back.heading_rad, 0.0);
+    }
+
+    #[test]
+    fn a_base_turned_off_the_plans_heading_is_squared_up_in_place_first() {
+        // planned at heading 0 with the point 30 cm ahead (the base corrects that along its
+        // heading), the base turned 0.25 rad: the arm would need more than its travel
+        let (sim, mut reach) = reach_at(0.5, 0.25);
+        let Subgoal::ReachPoint {
+            ref mut point,
+            wrist_rad,
+            ..
+        } = reach
+        else {
+            unreachable!()
+        };
+        point[0] += 0.3;
+        let point = *point;
+        let g = nalgebra::Vector3::new(kinematics::GRASP_CENTRE_X_M, 0.0, 0.0);
+        let arm_turned = |h: f64| {
+            let [y, p, r] = wrist_rad;
+            kinematics::arm_for_point(&BasePose::new(0.0, 0.0, h), y, p, r, g, point.into()).1
+        };
+        assert!(
+            arm_turned(0.25) > 0.52 + REACH_AXIS_TOL_M,
+            "{}",
+            arm_turned(0.25)
+        );
+        let steps = redrive(&reach, 0.0, &sim).expect("out of travel as turned");
+        let [Subgoal::PoseArm(retract), Subgoal::DriveTo(turn)] = steps[..] else {
+            panic!("not retract, turn: {steps:?}");
+        };
+        assert_eq!(retract.arm_m, Some(0.0));
+        assert_eq!((turn.x_m, turn.y_m, turn.heading_rad), (0.0, 0.0, 0.0));
+        // the same base at the plan's heading needs no re-drive at all
+        assert!(arm_turned(0.0) <= 0.52);
+        let (sim, _) = reach_at(0.5, 0.0);
+        assert!(redrive(&reach, 0.0, &sim).is_none());
     }
 
     /// A pilot of `task` on `sim`, and the index of the cup's grasp in its plan.
@@ -766,7 +871,7 @@ mod tests {
 
     #[test]
     fn a_reach_is_brought_closer_per_joint_than_a_pose() {
-        let (sim, reach) = reach_at(0.3);
+        let (sim, reach) = reach_at(0.3, 0.0);
         let arm = |goals: Vec<AxisGoal>| {
             goals
                 .into_iter()
