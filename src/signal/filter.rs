@@ -179,51 +179,63 @@ impl FilterBank {
 
     /// Filters whole frames of `input` into `output` (same length, a multiple of the channel count).
     pub fn process(&mut self, input: &[f32], output: &mut [f64]) {
+        self.process_squaring(input, output, None);
+    }
+
+    /// [`FilterBank::process`], also adding each output sample's square to its channel's entry
+    /// of `squares` (frame by frame, as a windowed RMS would after it: the same sums to the bit,
+    /// without reading the output again).
+    pub fn process_squaring(
+        &mut self,
+        input: &[f32],
+        output: &mut [f64],
+        squares: Option<&mut [f64]>,
+    ) {
         debug_assert_eq!(input.len(), output.len());
         debug_assert_eq!(input.len() % self.n_channels.max(1), 0);
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { self.process_avx512(input, output) };
+                unsafe { self.process_avx512(input, output, squares) };
                 return;
             }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: as above.
-                unsafe { self.process_avx2(input, output) };
+                unsafe { self.process_avx2(input, output, squares) };
                 return;
             }
         }
-        self.process_generic(input, output);
+        self.process_generic(input, output, squares);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn process_avx512(&mut self, input: &[f32], output: &mut [f64]) {
-        self.process_generic(input, output)
+    fn process_avx512(&mut self, input: &[f32], output: &mut [f64], squares: Option<&mut [f64]>) {
+        self.process_generic(input, output, squares)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn process_avx2(&mut self, input: &[f32], output: &mut [f64]) {
-        self.process_generic(input, output)
+    fn process_avx2(&mut self, input: &[f32], output: &mut [f64], squares: Option<&mut [f64]>) {
+        self.process_generic(input, output, squares)
     }
 
     #[inline(always)]
-    fn process_generic(&mut self, input: &[f32], output: &mut [f64]) {
+    fn process_generic(&mut self, input: &[f32], output: &mut [f64], squares: Option<&mut [f64]>) {
         let c = self.n_channels;
         if c == 0 {
             return;
         }
         let n_frames = input.len() / c;
         let n = n_frames * c;
-        for (y, x) in output[..n].iter_mut().zip(&input[..n]) {
-            *y = *x as f64;
-        }
         // An integer OR-reduction vectorises (a float sum would not: it must keep its order).
         let bad = input[..n]
             .iter()
             .fold(0u32, |acc, x| acc | u32::from(!x.is_finite()));
+        for (y, x) in output[..n].iter_mut().zip(&input[..n]) {
+            *y = *x as f64;
+        }
         if bad != 0 {
             // Rare path: hold each bad sample at its channel's last finite input.
             for f in 0..n_frames {
@@ -241,10 +253,10 @@ impl FilterBank {
         }
         run_tiled(
             &self.sections,
-            &mut self.z0,
-            &mut self.z1,
-            &mut output[..n_frames * c],
+            (&mut self.z0, &mut self.z1),
+            &mut output[..n],
             c,
+            squares,
         );
         // Remember each channel's last finite input for the next call.
         if n_frames > 0 {
@@ -262,36 +274,42 @@ impl FilterBank {
 
     /// Filters frames in place; for a second stage whose input is already finite.
     pub fn process_in_place(&mut self, data: &mut [f64]) {
+        self.in_place_squaring(data, None);
+    }
+
+    /// [`FilterBank::process_in_place`], adding the output's squares to `squares` as
+    /// [`FilterBank::process_squaring`] does.
+    pub fn in_place_squaring(&mut self, data: &mut [f64], squares: Option<&mut [f64]>) {
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") {
                 // SAFETY: the CPU supports the features the function is compiled for.
-                unsafe { self.in_place_avx512(data) };
+                unsafe { self.in_place_avx512(data, squares) };
                 return;
             }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: as above.
-                unsafe { self.in_place_avx2(data) };
+                unsafe { self.in_place_avx2(data, squares) };
                 return;
             }
         }
-        self.in_place_generic(data);
+        self.in_place_generic(data, squares);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    fn in_place_avx512(&mut self, data: &mut [f64]) {
-        self.in_place_generic(data)
+    fn in_place_avx512(&mut self, data: &mut [f64], squares: Option<&mut [f64]>) {
+        self.in_place_generic(data, squares)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn in_place_avx2(&mut self, data: &mut [f64]) {
-        self.in_place_generic(data)
+    fn in_place_avx2(&mut self, data: &mut [f64], squares: Option<&mut [f64]>) {
+        self.in_place_generic(data, squares)
     }
 
     #[inline(always)]
-    fn in_place_generic(&mut self, data: &mut [f64]) {
+    fn in_place_generic(&mut self, data: &mut [f64], squares: Option<&mut [f64]>) {
         let c = self.n_channels;
         if c == 0 {
             return;
@@ -299,10 +317,10 @@ impl FilterBank {
         let n = data.len() - data.len() % c;
         run_tiled(
             &self.sections,
-            &mut self.z0,
-            &mut self.z1,
+            (&mut self.z0, &mut self.z1),
             &mut data[..n],
             c,
+            squares,
         );
     }
 }
@@ -311,67 +329,156 @@ impl FilterBank {
 const SECTIONS_PER_PASS: usize = 4;
 /// Channels per tile: two AVX-512 (four AVX2) vectors per section. Measured on the 2-vCPU guest
 /// (A/B runs, best of 30): 16 gives 13.3 ms per 10 s of 256 channels, against 15.6 (8),
-/// 14.6–15.6 (32) and 15.6–18.2 (64); wider tiles spill their state out of registers.
+/// 14.6–15.6 (32) and 15.6–18.2 (64); wider tiles spill their state out of registers. With
+/// fused multiply-adds (Zen 4, 2026-12-21) 32 was no better: 13.8 against 13.4–13.7 ms.
 const TILE: usize = 16;
 
-/// Every frame of `data` through every section. Channels go in tiles of [`TILE`], frames inner,
-/// so that each tile's filter state stays in registers for the whole block — the state is
-/// loaded and stored once per call instead of once per sample, which is what makes the cascade
-/// compute-bound rather than store-bound. Each tile runs up to [`SECTIONS_PER_PASS`] sections
-/// per pass over the block. The arithmetic per sample is exactly scipy's DF-II transposed.
+/// Every frame through every section, into `data`. Channels go in tiles of [`TILE`], frames
+/// inner, so that each tile's filter state stays in registers for the whole block — the state
+/// is loaded and stored once per call instead of once per sample, which is what makes the
+/// cascade compute-bound rather than store-bound. Each tile runs up to [`SECTIONS_PER_PASS`]
+/// sections per pass over the block; the last pass also adds each output's square to
+/// `squares[channel]` when given. (Reading the f32 input in the first pass instead of
+/// converting it in a pass of its own was measured slower: 16.7–17.0 against 14.8–15.3 ms per
+/// 10 s of 256 channels — the strided first reads lose the sequential pass's prefetching.)
 #[inline(always)]
-fn run_tiled(sections: &[Biquad], z0: &mut [f64], z1: &mut [f64], data: &mut [f64], c: usize) {
+fn run_tiled(
+    sections: &[Biquad],
+    (z0, z1): (&mut [f64], &mut [f64]),
+    data: &mut [f64],
+    c: usize,
+    mut squares: Option<&mut [f64]>,
+) {
     let full = c / TILE * TILE;
+    let passes = sections.len().div_ceil(SECTIONS_PER_PASS);
     for (g, group) in sections.chunks(SECTIONS_PER_PASS).enumerate() {
         let first = g * SECTIONS_PER_PASS;
+        let mut sq = if g + 1 == passes {
+            squares.as_deref_mut()
+        } else {
+            None
+        };
+        let mut tile = Tile {
+            group,
+            first,
+            z0: &mut *z0,
+            z1: &mut *z1,
+            c,
+        };
         for t0 in (0..full).step_by(TILE) {
-            run_tile::<TILE>(group, first, z0, z1, data, c, t0);
+            match sq.as_deref_mut() {
+                Some(q) => tile.run::<TILE, true>(t0, data, &mut q[t0..]),
+                None => tile.run::<TILE, false>(t0, data, &mut []),
+            }
         }
         for ch in full..c {
-            run_tile::<1>(group, first, z0, z1, data, c, ch);
+            match sq.as_deref_mut() {
+                Some(q) => tile.run::<1, true>(ch, data, &mut q[ch..]),
+                None => tile.run::<1, false>(ch, data, &mut []),
+            }
         }
     }
 }
 
-#[inline(always)]
-fn run_tile<const W: usize>(
-    group: &[Biquad],
+/// One pass of a group of sections over a block, a tile of channels at a time.
+struct Tile<'a> {
+    group: &'a [Biquad],
+    /// Index of the group's first section in the cascade (where its state lives in `z0`/`z1`).
     first: usize,
-    z0: &mut [f64],
-    z1: &mut [f64],
-    data: &mut [f64],
+    z0: &'a mut [f64],
+    z1: &'a mut [f64],
     c: usize,
-    t0: usize,
-) {
-    let mut s0 = [[0.0f64; W]; SECTIONS_PER_PASS];
-    let mut s1 = [[0.0f64; W]; SECTIONS_PER_PASS];
-    for (s, _) in group.iter().enumerate() {
-        let at = (first + s) * c + t0;
-        s0[s].copy_from_slice(&z0[at..at + W]);
-        s1[s].copy_from_slice(&z1[at..at + W]);
-    }
-    let n_frames = data.len() / c;
-    for f in 0..n_frames {
-        let base = f * c + t0;
-        let mut v = [0.0f64; W];
-        v.copy_from_slice(&data[base..base + W]);
-        for (s, sec) in group.iter().enumerate() {
-            let [b0, b1, b2] = sec.b;
-            let [_, a1, a2] = sec.a;
-            for l in 0..W {
-                let x = v[l];
-                let out = b0 * x + s0[s][l];
-                s0[s][l] = b1 * x - a1 * out + s1[s][l];
-                s1[s][l] = b2 * x - a2 * out;
-                v[l] = out;
-            }
+}
+
+impl Tile<'_> {
+    /// Channels `t0..t0 + W` of every frame; see [`run_tiled`]. Adds the outputs' squares to
+    /// `squares[..W]` when `SUM`. The section count is made a constant too, so that the frame
+    /// loop holds no branch and keeps the coefficients in registers (loading them every frame
+    /// cost 10–15 %).
+    #[inline(always)]
+    fn run<const W: usize, const SUM: bool>(
+        &mut self,
+        t0: usize,
+        data: &mut [f64],
+        squares: &mut [f64],
+    ) {
+        match self.group.len() {
+            1 => self.run_n::<W, 1, SUM>(t0, data, squares),
+            2 => self.run_n::<W, 2, SUM>(t0, data, squares),
+            3 => self.run_n::<W, 3, SUM>(t0, data, squares),
+            _ => self.run_n::<W, SECTIONS_PER_PASS, SUM>(t0, data, squares),
         }
-        data[base..base + W].copy_from_slice(&v);
     }
-    for (s, _) in group.iter().enumerate() {
-        let at = (first + s) * c + t0;
-        z0[at..at + W].copy_from_slice(&s0[s]);
-        z1[at..at + W].copy_from_slice(&s1[s]);
+
+    #[inline(always)]
+    fn run_n<const W: usize, const N: usize, const SUM: bool>(
+        &mut self,
+        t0: usize,
+        data: &mut [f64],
+        squares: &mut [f64],
+    ) {
+        let c = self.c;
+        let mut sections = [self.group[0]; N];
+        sections.copy_from_slice(&self.group[..N]);
+        let mut s0 = [[0.0f64; W]; N];
+        let mut s1 = [[0.0f64; W]; N];
+        for s in 0..N {
+            let at = (self.first + s) * c + t0;
+            s0[s].copy_from_slice(&self.z0[at..at + W]);
+            s1[s].copy_from_slice(&self.z1[at..at + W]);
+        }
+        let n_frames = data.len() / c;
+        let mut acc = [0.0f64; W];
+        if SUM {
+            acc.copy_from_slice(&squares[..W]);
+        }
+        for f in 0..n_frames {
+            let base = f * c + t0;
+            let mut v = [0.0f64; W];
+            v.copy_from_slice(&data[base..base + W]);
+            step(&sections, &mut v, &mut s0, &mut s1);
+            if SUM {
+                for l in 0..W {
+                    acc[l] += v[l] * v[l];
+                }
+            }
+            data[base..base + W].copy_from_slice(&v);
+        }
+        if SUM {
+            squares[..W].copy_from_slice(&acc);
+        }
+        for s in 0..N {
+            let at = (self.first + s) * c + t0;
+            self.z0[at..at + W].copy_from_slice(&s0[s]);
+            self.z1[at..at + W].copy_from_slice(&s1[s]);
+        }
+    }
+}
+
+/// One frame of a tile through a group of sections, in DF-II transposed form with fused
+/// multiply-adds: one rounding each, so it agrees with scipy's `sosfilt` to well inside the
+/// 1e-10 relative that tests/pipeline_scipy.rs allows, and it was 13–15 % faster than separate
+/// multiplies and adds (14.3–15.1 against 17.1–17.4 ms per 10 s of 256 channels, Zen 4). The
+/// same on every path (`mul_add` is exactly rounded everywhere); on an x86-64 without FMA it
+/// becomes a libm call and slow. A plain function, not a closure: closures do not inherit the
+/// caller's target features, and then `mul_add` is that libm call even on an FMA machine.
+#[inline(always)]
+fn step<const W: usize, const N: usize>(
+    group: &[Biquad; N],
+    v: &mut [f64; W],
+    s0: &mut [[f64; W]; N],
+    s1: &mut [[f64; W]; N],
+) {
+    for (s, sec) in group.iter().enumerate() {
+        let [b0, b1, b2] = sec.b;
+        let [_, a1, a2] = sec.a;
+        for l in 0..W {
+            let x = v[l];
+            let out = b0.mul_add(x, s0[s][l]);
+            s0[s][l] = (-a1).mul_add(out, b1.mul_add(x, s1[s][l]));
+            s1[s][l] = (-a2).mul_add(out, b2 * x);
+            v[l] = out;
+        }
     }
 }
 

@@ -110,23 +110,40 @@ impl Pipeline {
     ///
     /// Work goes in blocks of [`BLOCK_FRAMES`] so that every stage runs on data still in cache;
     /// blocking changes nothing in the results (each stage is a per-sample recursion).
+    ///
+    /// Blocks end where the windower's accumulation blocks do, so the last filter pass adds the
+    /// squares for the windowed RMS as it writes each sample (one pass less over the block).
     pub fn push(&mut self, frames: &[f32], mut emit: impl FnMut(RmsWindow)) {
         let c = self.config.n_channels;
-        let n = frames.len() - frames.len() % c;
+        let mut rest = &frames[..frames.len() - frames.len() % c];
         self.scratch.resize(BLOCK_FRAMES * c, 0.0);
-        for block in frames[..n].chunks(BLOCK_FRAMES * c) {
+        while !rest.is_empty() {
+            let n_frames = (rest.len() / c)
+                .min(BLOCK_FRAMES)
+                .min(self.windower.frames_to_block_end());
+            let (block, later) = rest.split_at(n_frames * c);
+            rest = later;
             let y = &mut self.scratch[..block.len()];
-            self.highpass.process(block, y);
-            if let Some(q) = self.quality.as_mut() {
-                q.add_raw_and_highpassed(block, y);
-            }
-            if let Some(nb) = self.notch.as_mut() {
-                nb.process_in_place(y);
-                if let Some(q) = self.quality.as_mut() {
-                    q.add_cleaned(y);
+            let squares = self.windower.block_squares_mut();
+            match self.notch.as_mut() {
+                None => {
+                    self.highpass.process_squaring(block, y, Some(squares));
+                    if let Some(q) = self.quality.as_mut() {
+                        q.add_raw_and_highpassed(block, y);
+                    }
+                }
+                Some(nb) => {
+                    self.highpass.process(block, y);
+                    if let Some(q) = self.quality.as_mut() {
+                        q.add_raw_and_highpassed(block, y);
+                    }
+                    nb.in_place_squaring(y, Some(squares));
+                    if let Some(q) = self.quality.as_mut() {
+                        q.add_cleaned(y);
+                    }
                 }
             }
-            self.windower.push(y, &mut emit);
+            self.windower.advance(n_frames, &mut emit);
         }
     }
 

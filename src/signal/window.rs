@@ -107,6 +107,30 @@ impl Windower {
         self.n_seen
     }
 
+    /// Frames left before the current accumulation block closes (a block is the greatest
+    /// common divisor of window length and stride).
+    pub fn frames_to_block_end(&self) -> usize {
+        self.block_len - self.in_block
+    }
+
+    /// The current block's running sums of squares per channel, for a stage that squares its
+    /// output as it writes it (see [`Windower::advance`]).
+    pub fn block_squares_mut(&mut self) -> &mut [f64] {
+        &mut self.acc
+    }
+
+    /// Counts `n_frames` whose squares were added to [`Windower::block_squares_mut`] in frame
+    /// order (at most [`Windower::frames_to_block_end`]); the same as [`Windower::push`] of
+    /// those frames.
+    pub fn advance(&mut self, n_frames: usize, mut emit: impl FnMut(RmsWindow)) {
+        debug_assert!(n_frames <= self.frames_to_block_end());
+        self.in_block += n_frames;
+        self.n_seen += n_frames as u64;
+        if self.in_block >= self.block_len {
+            self.close_block(&mut emit);
+        }
+    }
+
     /// Consumes filtered frames; calls `emit` for every window that completes within them.
     pub fn push(&mut self, filtered: &[f64], mut emit: impl FnMut(RmsWindow)) {
         let c = self.n_channels;
