@@ -272,13 +272,8 @@ impl FilterBank {
         }
     }
 
-    /// Filters frames in place; for a second stage whose input is already finite.
-    pub fn process_in_place(&mut self, data: &mut [f64]) {
-        self.in_place_squaring(data, None);
-    }
-
-    /// [`FilterBank::process_in_place`], adding the output's squares to `squares` as
-    /// [`FilterBank::process_squaring`] does.
+    /// Filters frames in place, for a second stage whose input is already finite; adds the
+    /// output's squares to `squares` when given, as [`FilterBank::process_squaring`] does.
     pub fn in_place_squaring(&mut self, data: &mut [f64], squares: Option<&mut [f64]>) {
         #[cfg(target_arch = "x86_64")]
         {

@@ -124,23 +124,20 @@ impl Pipeline {
             let (block, later) = rest.split_at(n_frames * c);
             rest = later;
             let y = &mut self.scratch[..block.len()];
-            let squares = self.windower.block_squares_mut();
-            match self.notch.as_mut() {
-                None => {
-                    self.highpass.process_squaring(block, y, Some(squares));
-                    if let Some(q) = self.quality.as_mut() {
-                        q.add_raw_and_highpassed(block, y);
-                    }
-                }
-                Some(nb) => {
-                    self.highpass.process(block, y);
-                    if let Some(q) = self.quality.as_mut() {
-                        q.add_raw_and_highpassed(block, y);
-                    }
-                    nb.in_place_squaring(y, Some(squares));
-                    if let Some(q) = self.quality.as_mut() {
-                        q.add_cleaned(y);
-                    }
+            // The squares go to whichever stage runs last.
+            let squares = Some(self.windower.block_squares_mut());
+            let (hp_squares, notch_squares) = match self.notch {
+                None => (squares, None),
+                Some(_) => (None, squares),
+            };
+            self.highpass.process_squaring(block, y, hp_squares);
+            if let Some(q) = self.quality.as_mut() {
+                q.add_raw_and_highpassed(block, y);
+            }
+            if let Some(nb) = self.notch.as_mut() {
+                nb.in_place_squaring(y, notch_squares);
+                if let Some(q) = self.quality.as_mut() {
+                    q.add_cleaned(y);
                 }
             }
             self.windower.advance(n_frames, &mut emit);

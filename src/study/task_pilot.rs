@@ -178,13 +178,14 @@ fn redrive(subgoal: &Subgoal, heading_rad: f64, sim: &SimRobot) -> Option<Vec<Su
     let squared = kinematics::BasePose::new(base.x_m, base.y_m, heading_rad);
     let turned = kinematics::wrap_pi(base.heading_rad - heading_rad).abs()
         > pilot_tolerance(Dof::BaseAngular);
-    if turned && in_travel(arm_at(&squared)) {
+    let arm_squared_m = arm_at(&squared);
+    if turned && in_travel(arm_squared_m) {
         return Some(vec![
             retract(),
             Subgoal::DriveTo(BaseTarget::precise(squared)),
         ]);
     }
-    let arm_to = arm_at(&squared).clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
+    let arm_to = arm_squared_m.clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
     let b = kinematics::base_for_point(heading_rad, arm_to, yaw, pitch, roll, p_g, target);
     let (s, c) = heading_rad.sin_cos();
     let back = BaseTarget {
