@@ -115,8 +115,13 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
 const REDRIVE_MARGIN_M: f64 = 0.04;
 /// Re-drives in one trial before the user keeps trying as things are.
 const MAX_REDRIVES: u32 = 3;
-/// Fresh starts in one trial after the gripper lost the object it held or missed it.
+/// Fresh starts in one trial after the gripper lost the object it held or missed it, or after
+/// the whole plan was done without doing the task.
 const MAX_REGRASPS: u32 = 2;
+/// Seconds after the plan's last subgoal with the task still not complete before the user
+/// starts over (the trial ends the moment the task's criterion holds, so any wait would do;
+/// two seconds is a look at the scene).
+const UNFINISHED_AFTER_S: f64 = 2.0;
 /// An aperture (m) the user reads as "open" at a grasp: wider than any graspable object's
 /// width is not needed, only clearly not closed.
 const GRASP_OPEN_M: f64 = 0.03;
@@ -138,15 +143,31 @@ fn retract() -> Subgoal {
     })
 }
 
+/// A turn of the base off the plan's heading (rad) that the user squares up when the LiDAR
+/// monitor holds the base during a reach: ≈6°, which moves a point 0.4 m out on the arm 4 cm
+/// along the heading. A reach takes up along-heading offsets by driving, but a base turned off
+/// the heading (a misdecoded turn in arm-drive mode) makes that offset grow as the arm extends,
+/// and at a table or at the user's face the drive to it is what the monitor stops: in a
+/// twelve-day run two cup trials drove back and forth there until the 600 s limit after a
+/// misdecoded supination had turned the base 0.2 and 0.43 rad. Squared up only when held: a
+/// turn of a few degrees that still lets the reach through is left to it (squaring up costs
+/// the arm's retraction and a turn).
+const TURNED_OFF_RAD: f64 = 0.1;
+
 /// What a user does when a reach needs more (or less) arm than it has from where the base
-/// stands, the plan's reach having been planned at `heading_rad`. If the base is only turned
-/// off that heading (a turn that overshot, and from the turned base the point is out of the arm's
-/// travel) and squaring it up is enough: pull the arm in and turn back in place. Otherwise the drive
-/// before ended a few centimetres off sideways, and the base only corrects along its heading:
-/// pull the arm in, back off to [`REDRIVE_BACK_M`] behind the pose where the point is 4 cm
-/// inside the arm's travel, and drive to that pose straight. `None` when the reach is within
-/// the arm's travel.
-fn redrive(subgoal: &Subgoal, heading_rad: f64, sim: &SimRobot) -> Option<Vec<Subgoal>> {
+/// stands, or the base is turned more than `turned_off_rad` off the heading the plan's reach
+/// was planned at (`heading_rad`; [`TURNED_OFF_RAD`] while the collision monitor holds the base).
+/// If the base is turned off that heading and squaring it up is enough: pull the arm in and
+/// turn back in place. Otherwise the drive before ended a few centimetres off sideways, and the
+/// base only corrects along its heading: pull the arm in, back off to [`REDRIVE_BACK_M`] behind
+/// the pose where the point is 4 cm inside the arm's travel, and drive to that pose straight.
+/// `None` when the reach is within the arm's travel from a base at (about) the plan's heading.
+fn redrive(
+    subgoal: &Subgoal,
+    heading_rad: f64,
+    turned_off_rad: f64,
+    sim: &SimRobot,
+) -> Option<Vec<Subgoal>> {
     let Subgoal::ReachPoint {
         point,
         tool,
@@ -165,19 +186,20 @@ fn redrive(subgoal: &Subgoal, heading_rad: f64, sim: &SimRobot) -> Option<Vec<Su
         |b: &kinematics::BasePose| kinematics::arm_for_point(b, yaw, pitch, roll, p_g, target).1;
     let in_travel = |arm: f64| (lo - REACH_AXIS_TOL_M..=hi + REACH_AXIS_TOL_M).contains(&arm);
     let arm_m = arm_at(&base);
-    if in_travel(arm_m) {
+    let off_rad = kinematics::wrap_pi(base.heading_rad - heading_rad).abs();
+    if in_travel(arm_m) && off_rad <= turned_off_rad {
         return None;
     }
     tracing::debug!(
         arm_m,
+        off_rad,
         base = ?(base.x_m, base.y_m, base.heading_rad),
         heading_rad,
         p_g = ?(p_g.x, p_g.y, p_g.z),
-        "reach out of the arm's travel: re-driving"
+        "reach out of the arm's travel or from a turned base: re-driving"
     );
     let squared = kinematics::BasePose::new(base.x_m, base.y_m, heading_rad);
-    let turned = kinematics::wrap_pi(base.heading_rad - heading_rad).abs()
-        > pilot_tolerance(Dof::BaseAngular);
+    let turned = off_rad > pilot_tolerance(Dof::BaseAngular);
     let arm_squared_m = arm_at(&squared);
     if turned && in_travel(arm_squared_m) {
         return Some(vec![
@@ -300,8 +322,10 @@ pub struct TaskPilot {
     room: RoomUse,
     /// Re-drives for reaches out of the arm's travel so far.
     redrives: u32,
-    /// Fresh starts after a lost or missed object so far.
+    /// Fresh starts so far, after a lost or missed object or a plan that did not do the task.
     regrasps: u32,
+    /// When the last subgoal of the plan was done (s), while the task is not complete.
+    plan_done_since_s: Option<f64>,
     /// The fingers were seen open at the current grasp subgoal.
     grasp_seen_open: bool,
 }
@@ -321,6 +345,7 @@ impl TaskPilot {
             room: RoomUse::Idle,
             redrives: 0,
             regrasps: 0,
+            plan_done_since_s: None,
             grasp_seen_open: false,
         }
     }
@@ -529,8 +554,9 @@ impl TaskPilot {
         }
     }
 
-    /// Puts a re-drive before the current reach when it is out of the arm's travel.
-    fn redrive_if_out_of_reach(&mut self, sim: &SimRobot) {
+    /// Puts a re-drive before the current reach when it is out of the arm's travel, or when the
+    /// base is turned off the plan's heading and the collision monitor holds it (`held`).
+    fn redrive_if_out_of_reach(&mut self, sim: &SimRobot, held: bool) {
         if self.redrives >= MAX_REDRIVES {
             return;
         }
@@ -543,10 +569,17 @@ impl TaskPilot {
                 _ => None,
             })
             .unwrap_or(sim.state().base.heading_rad);
+        // a reach the object alignment serves is where the alignment turned the base
+        let aligned = self.aligns && self.reach_target(self.done).is_some();
+        let turned_off_rad = if held && !aligned {
+            TURNED_OFF_RAD
+        } else {
+            f64::INFINITY
+        };
         let Some(steps) = self
             .plan
             .get(self.done)
-            .and_then(|g| redrive(g, heading_rad, sim))
+            .and_then(|g| redrive(g, heading_rad, turned_off_rad, sim))
         else {
             return;
         };
@@ -577,21 +610,22 @@ impl TaskPilot {
         held
     }
 
-    /// Whether the fingers, seen open at the current grasp of an object, closed on nothing
-    /// (when they take hold they stop at the object's width).
-    fn missed_grasp(&mut self, sim: &SimRobot) -> Option<ObjectId> {
-        let Some(Subgoal::Grasp { object: Some(id) }) = self.plan.get(self.done) else {
+    /// Whether the fingers, seen open at the current grasp of an object or of the curtain's
+    /// edge, closed on nothing (when they take hold they stop at the object's width).
+    fn missed_grasp(&mut self, sim: &SimRobot) -> bool {
+        // an object's grasp or the curtain's edge (`object: None`)
+        let Some(Subgoal::Grasp { .. }) = self.plan.get(self.done) else {
             self.grasp_seen_open = false;
-            return None;
+            return false;
         };
         let aperture_m = sim.state().joints.gripper_m;
         if sim.held().is_some() {
-            return None;
+            return false;
         }
         if aperture_m > GRASP_OPEN_M {
             self.grasp_seen_open = true;
         }
-        (self.grasp_seen_open && aperture_m <= pilot_tolerance(Dof::Gripper)).then_some(*id)
+        self.grasp_seen_open && aperture_m <= pilot_tolerance(Dof::Gripper)
     }
 
     /// What a user does on seeing the gripper lose the object it carried (a misdecoded
@@ -605,13 +639,40 @@ impl TaskPilot {
         let lost = self
             .should_hold()
             .filter(|&id| !matches!(sim.held(), Some(Held::Object { id: h, .. }) if h == id));
-        let Some(id) = lost.or_else(|| self.missed_grasp(sim)) else {
+        if lost.is_none() && !self.missed_grasp(sim) {
             return;
-        };
-        tracing::debug!(object = ?id, at = self.done, "object lost or missed: planning again");
+        }
+        tracing::debug!(lost = ?lost, at = self.done, "object lost or grasp missed: planning again");
+        self.start_over(sim);
+    }
+
+    /// The whole plan done and the task still not complete ([`UNFINISHED_AFTER_S`] later: the
+    /// trial would have ended): what the user saw go wrong — the curtain slipped from the
+    /// fingers on the pull, a press missed the switch — they start over from where things lie.
+    fn start_over_if_unfinished(&mut self, now_s: f64, sim: &SimRobot) {
+        if self.done < self.plan.len() {
+            self.plan_done_since_s = None;
+            return;
+        }
+        if self.regrasps >= MAX_REGRASPS || !self.room_runs.is_empty() {
+            return;
+        }
+        match self.plan_done_since_s {
+            None => self.plan_done_since_s = Some(now_s),
+            Some(t) if now_s - t >= UNFINISHED_AFTER_S => {
+                tracing::debug!(task = ?self.task, "plan done, task not complete: planning again");
+                self.start_over(sim);
+            }
+            Some(_) => {}
+        }
+    }
+
+    /// A fresh plan of the task from the scene as it is now (at most [`MAX_REGRASPS`] a trial).
+    fn start_over(&mut self, sim: &SimRobot) {
         self.plan = library::plan(self.task, sim);
         self.done = 0;
         self.settled_since_s = None;
+        self.plan_done_since_s = None;
         self.redrives = 0;
         self.grasp_seen_open = false;
         self.align = self.align_use(0);
@@ -663,7 +724,8 @@ impl TaskPilot {
         let waiting = self.follow_alignment(now_s, align);
         if !waiting {
             self.regrasp_if_lost(sim);
-            self.redrive_if_out_of_reach(sim);
+            self.start_over_if_unfinished(now_s, sim);
+            self.redrive_if_out_of_reach(sim, monitor_stop);
         }
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
@@ -735,9 +797,10 @@ mod tests {
     #[test]
     fn a_reach_beyond_the_arms_travel_is_redriven_to_just_inside_it_from_behind() {
         let (sim, within) = reach_at(0.45, 0.0);
-        assert!(redrive(&within, 0.0, &sim).is_none());
+        assert!(redrive(&within, 0.0, TURNED_OFF_RAD, &sim).is_none());
         let (sim, beyond) = reach_at(0.58, 0.0);
-        let steps = redrive(&beyond, 0.0, &sim).expect("a re-drive for a reach 6 cm beyond");
+        let steps = redrive(&beyond, 0.0, TURNED_OFF_RAD, &sim)
+            .expect("a re-drive for a reach 6 cm beyond");
         let [
             Subgoal::PoseArm(retract),
             Subgoal::DriveTo(back),
@@ -794,7 +857,7 @@ mod tests {
             "{}",
             arm_turned(0.25)
         );
-        let steps = redrive(&reach, 0.0, &sim).expect("out of travel as turned");
+        let steps = redrive(&reach, 0.0, TURNED_OFF_RAD, &sim).expect("out of travel as turned");
         let [Subgoal::PoseArm(retract), Subgoal::DriveTo(turn)] = steps[..] else {
             panic!("not retract, turn: {steps:?}");
         };
@@ -803,7 +866,40 @@ mod tests {
         // the same base at the plan's heading needs no re-drive at all
         assert!(arm_turned(0.0) <= 0.52);
         let (sim, _) = reach_at(0.5, 0.0);
-        assert!(redrive(&reach, 0.0, &sim).is_none());
+        assert!(redrive(&reach, 0.0, TURNED_OFF_RAD, &sim).is_none());
+    }
+
+    #[test]
+    fn a_visibly_turned_base_is_squared_up_even_when_the_reach_is_within_travel() {
+        // a misdecoded turn left the base 0.3 rad off the plan's heading; from there the arm
+        // still reaches the point, but the along-heading offset the base would have to drive
+        // grows as the arm goes out
+        let (sim, reach) = reach_at(0.3, 0.3);
+        let Subgoal::ReachPoint { point, .. } = reach else {
+            unreachable!()
+        };
+        let g = nalgebra::Vector3::new(kinematics::GRASP_CENTRE_X_M, 0.0, 0.0);
+        let (_, arm_turned, _) = kinematics::arm_for_point(
+            &BasePose::new(0.0, 0.0, 0.3),
+            0.0,
+            0.0,
+            0.0,
+            g,
+            point.into(),
+        );
+        assert!((0.0..=0.52).contains(&arm_turned), "{arm_turned}");
+        let steps = redrive(&reach, 0.0, TURNED_OFF_RAD, &sim).expect("squared up");
+        let [Subgoal::PoseArm(retract), Subgoal::DriveTo(turn)] = steps[..] else {
+            panic!("not retract, turn: {steps:?}");
+        };
+        assert_eq!(retract.arm_m, Some(0.0));
+        assert_eq!((turn.x_m, turn.y_m, turn.heading_rad), (0.0, 0.0, 0.0));
+        // a few degrees off are left to the reach, and so is any turn where the alignment
+        // turned the base
+        let (sim, reach) = reach_at(0.3, 0.5 * TURNED_OFF_RAD);
+        assert!(redrive(&reach, 0.0, TURNED_OFF_RAD, &sim).is_none());
+        let (sim, reach) = reach_at(0.3, 0.3);
+        assert!(redrive(&reach, 0.0, f64::INFINITY, &sim).is_none());
     }
 
     /// A pilot of `task` on `sim`, and the index of the cup's grasp in its plan.
@@ -850,20 +946,75 @@ mod tests {
     }
 
     #[test]
+    fn a_plan_done_without_doing_the_task_is_started_over_a_bounded_number_of_times() {
+        use crate::signal::sim::SimControl;
+        use crate::study::pilot::PilotConfig;
+
+        // the curtain task's plan done, the curtain where it was (it slipped on the pull)
+        let task = Task::new(TaskId::AdjustCurtains, 1);
+        let sim = task.start().expect("robot");
+        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
+        let mut tp = TaskPilot::new(pilot, &task, &sim);
+        let n = tp.plan.len();
+        // mid-plan nothing happens, however long it takes
+        tp.done = n - 1;
+        tp.start_over_if_unfinished(0.0, &sim);
+        tp.start_over_if_unfinished(100.0, &sim);
+        assert_eq!(tp.progress(), (n - 1, n));
+        let mut t = 200.0;
+        for start in 1..=MAX_REGRASPS {
+            tp.done = n;
+            tp.start_over_if_unfinished(t, &sim);
+            tp.start_over_if_unfinished(t + 0.5 * UNFINISHED_AFTER_S, &sim);
+            assert_eq!(tp.progress().0, n, "a look first ({start})");
+            tp.start_over_if_unfinished(t + UNFINISHED_AFTER_S, &sim);
+            assert_eq!(tp.progress(), (0, n), "start {start}");
+            t += 100.0;
+        }
+        // then the user leaves things as they are
+        tp.done = n;
+        tp.start_over_if_unfinished(t, &sim);
+        tp.start_over_if_unfinished(t + 10.0, &sim);
+        assert_eq!(tp.progress().0, n);
+    }
+
+    /// `task`'s starting scene with the fingers `gripper_m` apart.
+    fn with_gripper(task: &Task, gripper_m: f64) -> SimRobot {
+        let mut cfg = task.setup.clone();
+        cfg.joints.gripper_m = gripper_m;
+        SimRobot::with_config(&cfg).expect("robot")
+    }
+
+    #[test]
     fn fingers_closed_on_nothing_at_a_grasp_start_the_task_over() {
+        use crate::signal::sim::SimControl;
+        use crate::study::pilot::PilotConfig;
+
         let task = Task::new(TaskId::DrinkFromCup, 1);
-        let with_gripper = |gripper_m: f64| {
-            let mut cfg = task.setup.clone();
-            cfg.joints.gripper_m = gripper_m;
-            SimRobot::with_config(&cfg).expect("robot")
-        };
-        let (open, closed) = (with_gripper(0.09), with_gripper(0.0));
+        let (open, closed) = (with_gripper(&task, 0.09), with_gripper(&task, 0.0));
         let (mut tp, grasp) = cup_pilot(&task, &open);
         // arriving at the grasp with the fingers closed is not a miss: they have not closed yet
         tp.done = grasp;
         tp.regrasp_if_lost(&closed);
         assert_eq!(tp.progress().0, grasp);
         // open, then closed with nothing in them: a miss
+        tp.regrasp_if_lost(&open);
+        assert_eq!(tp.progress().0, grasp);
+        tp.regrasp_if_lost(&closed);
+        assert_eq!(tp.progress().0, 0);
+
+        // the same at the curtain's edge, which is no object (a replayed trial closed the
+        // fingers beside the handle and waited there until the time limit)
+        let task = Task::new(TaskId::AdjustCurtains, 1);
+        let (open, closed) = (with_gripper(&task, 0.09), with_gripper(&task, 0.0));
+        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
+        let mut tp = TaskPilot::new(pilot, &task, &open);
+        let grasp = tp
+            .plan
+            .iter()
+            .position(|g| matches!(g, Subgoal::Grasp { object: None }))
+            .expect("the curtain task grasps the edge");
+        tp.done = grasp;
         tp.regrasp_if_lost(&open);
         assert_eq!(tp.progress().0, grasp);
         tp.regrasp_if_lost(&closed);
