@@ -191,7 +191,11 @@ fn the_study_command_prints_the_days_and_refuses_to_overwrite_a_participant() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // the run says how to repeat it
+    assert_eq!(v["start"], "2026-03-01");
+    assert_eq!(v["seed"], 7);
     let day = &v["days"][0];
+    assert_eq!(day["date"], "2026-03-01");
     for field in [
         "day",
         "phase",

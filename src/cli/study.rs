@@ -27,7 +27,8 @@ pub struct StudyArgs {
     /// The participant's id in the database (must not exist yet).
     #[arg(long, default_value = "sim-p01")]
     pub user: String,
-    /// Study day 1, YYYY-MM-DD (default: so that the last day is today).
+    /// Study day 1, YYYY-MM-DD (default: so that the last day is today). Each day's donning
+    /// is drawn from the seed and the date: the same --seed and --start repeat a run.
     #[arg(long)]
     pub start: Option<NaiveDate>,
     /// Daily collection sessions before each day's first training (the paper: 2–6 a day
@@ -127,10 +128,13 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// The per-day table and the summary.
 pub fn table(o: &StudyOutcome) -> String {
     let mut s = format!(
-        "simulated study of {} (seed {}), {} days\n\n",
+        "simulated study of {} (seed {}), {} days from {} (--seed {} --start {} repeats it)\n\n",
         o.user,
         o.seed,
-        o.days.len()
+        o.days.len(),
+        o.start,
+        o.seed,
+        o.start
     );
     s.push_str("day  phase         left acc  right acc (k)  recal  tasks (time s, ✗ = not completed, switches)\n");
     for d in &o.days {
@@ -226,4 +230,25 @@ pub fn table(o: &StudyOutcome) -> String {
         t.total_s, t.collection_s, t.training_s, t.motion_tests_s, t.tasks_s
     ));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::Summary;
+
+    #[test]
+    fn the_table_names_the_start_date_that_repeats_the_run() {
+        let o = StudyOutcome {
+            user: "sim-p01".into(),
+            seed: 11,
+            start: NaiveDate::from_ymd_opt(2026, 12, 10).unwrap(),
+            days: Vec::new(),
+            summary: Summary::of(&[]),
+        };
+        let head = table(&o);
+        let head = head.lines().next().unwrap();
+        assert!(head.contains("from 2026-12-10"), "{head}");
+        assert!(head.contains("--seed 11 --start 2026-12-10"), "{head}");
+    }
 }

@@ -224,6 +224,7 @@ pub fn run_study(
     Ok(StudyOutcome {
         user: cfg.user.clone(),
         seed: cfg.seed,
+        start: cfg.start,
         days,
         summary,
     })

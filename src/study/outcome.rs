@@ -215,6 +215,9 @@ impl Summary {
 pub struct StudyOutcome {
     pub user: String,
     pub seed: u64,
+    /// Study day 1. Each day's donning is drawn from the seed and the date, so `seed` and
+    /// `start` together repeat a run.
+    pub start: NaiveDate,
     pub days: Vec<DayOutcome>,
     pub summary: Summary,
 }
