@@ -3,7 +3,7 @@
 //! does not have and a form with no answers each refused with one line naming the field and the
 //! value, nothing stored.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use std::path::{Path, PathBuf};

@@ -2,7 +2,7 @@
 //! table mentions the days and accuracies, JSON has the tables, CSV writes every file with
 //! its header, figures are PNG and SVG, and bad requests fail with one clear line.
 
-#[path = "review_fixtures.rs"]
+#[path = "common/review_fixtures.rs"]
 mod fixtures;
 
 use std::path::Path;

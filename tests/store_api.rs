@@ -1,7 +1,7 @@
 //! The store through its public API: round trips, range scans, sequencing, atomicity, schema
 //! versions, permissions and corruption.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use std::collections::BTreeMap;
@@ -245,7 +245,7 @@ fn a_new_database_is_the_current_version_and_a_newer_one_is_refused() {
     drop(s);
     assert_eq!(SCHEMA_VERSION, 2);
     {
-        let db = sled::open(&path).unwrap();
+        let db = raw_sled(&path);
         let meta = db.open_tree("meta").unwrap();
         assert_eq!(
             meta.get("schema_version").unwrap().unwrap().as_ref(),
@@ -281,7 +281,7 @@ fn garbage_values_are_corrupt_errors_not_panics() {
     s.commit_trial(sess.id, &trial(0), &heatmaps(0, 2)).unwrap();
     drop(s);
     {
-        let db = sled::open(&path).unwrap();
+        let db = raw_sled(&path);
         db.open_tree("users")
             .unwrap()
             .insert("p01", &[0xff, 0xfe, 0x00][..])

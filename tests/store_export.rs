@@ -1,6 +1,6 @@
 //! `export_user`: file set, headers, row counts and values.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use fixtures::*;

@@ -1,7 +1,7 @@
 //! Models in the store: ids, listing without weights, weights back byte for byte, activation
 //! and rollback, and clear errors for what does not exist.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use fixtures::*;

@@ -1,7 +1,7 @@
 //! Motion Test records in the store: round trip, per-day order, the latest test, validation,
 //! and the online accuracy that targeted re-collection plans from.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use std::collections::BTreeMap;

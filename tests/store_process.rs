@@ -1,7 +1,7 @@
 //! The store against real second processes: the test binary re-runs itself with
 //! `STORE_CHILD_ROLE` set, and `child_role` below then plays the other process.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use std::io::{BufRead, BufReader};
@@ -163,7 +163,7 @@ fn trials_reported_committed_survive_kill_9_whole() {
         }
         drop(s);
         // no partial trial: every window in the database belongs to a stored trial
-        let db = sled::open(&path).unwrap();
+        let db = raw_sled(&path);
         let n_trials = db.open_tree("trials").unwrap().len();
         assert_eq!(db.open_tree("windows").unwrap().len(), n_trials * WINDOWS);
     }

@@ -1,6 +1,6 @@
 //! Vocabulary decisions and screening windows through the store's public API.
 
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod fixtures;
 
 use fixtures::*;

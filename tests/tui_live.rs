@@ -3,7 +3,7 @@
 //! turned into the runner's commands, a stop shown prominently, and one end-to-end trial on the
 //! simulated participant decoded by the centroid baseline.
 
-#[path = "tui_fixtures.rs"]
+#[path = "common/tui_fixtures.rs"]
 mod fixtures;
 
 use std::collections::BTreeMap;

@@ -7,9 +7,9 @@
 //! The trial is stored directly and its end fed to the app as the runner reports it
 //! (`LiveUpdate::Ended` with the seq the store returned); `tests/tui_live.rs` runs a real one.
 
-#[path = "tui_fixtures.rs"]
+#[path = "common/tui_fixtures.rs"]
 mod fixtures;
-#[path = "store_fixtures.rs"]
+#[path = "common/store_fixtures.rs"]
 mod store_fixtures;
 
 use crossterm::event::KeyCode;

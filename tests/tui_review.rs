@@ -2,7 +2,7 @@
 //! `r`, its six tabs on a database filled through the Store API, the day chosen with ↑/↓,
 //! help, and a user without study days told what to run.
 
-#[path = "review_fixtures.rs"]
+#[path = "common/review_fixtures.rs"]
 mod fixtures;
 
 use std::path::Path;

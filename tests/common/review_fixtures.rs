@@ -1,5 +1,5 @@
 //! A user's study filled through the public Store API, for the review's binary and screen tests
-//! (included with `#[path]`; as a test target of its own it has no tests).
+//! (included with `#[path]`; kept in `tests/common/`, so cargo builds no empty test target of it).
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;

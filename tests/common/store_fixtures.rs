@@ -1,9 +1,9 @@
-//! Shared builders for the `store_*` integration tests (included with `#[path]`; as a test
-//! target of its own it has no tests).
+//! Shared builders for the `store_*` integration tests (included with `#[path]`; kept in
+//! `tests/common/`, so cargo builds no empty test target of it).
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use chrono::NaiveDate;
 use myoteleop::gesture::Gesture;
@@ -140,5 +140,22 @@ pub fn task_trial(
         stability: Default::default(),
         autonomy,
         assist: Default::default(),
+    }
+}
+
+/// The database opened with sled itself (to read or corrupt it behind the store's back), once
+/// the store just dropped has let go of it: sled releases its file lock from a background
+/// thread shortly after the last handle drops (sled#1234), so an immediate reopen can find it
+/// still held — on a loaded machine for longer than a moment.
+pub fn raw_sled(path: &Path) -> sled::Db {
+    let started = std::time::Instant::now();
+    loop {
+        match sled::open(path) {
+            Ok(db) => return db,
+            Err(e) if started.elapsed() > std::time::Duration::from_secs(10) => {
+                panic!("sled::open {}: {e}", path.display())
+            }
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(20)),
+        }
     }
 }

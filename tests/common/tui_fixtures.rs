@@ -1,5 +1,5 @@
 //! Shared helpers for the TUI screen tests that drive the app from the dashboard to the live
-//! screen (included with `#[path]`; as a test target of its own it has no tests).
+//! screen (included with `#[path]`; kept in `tests/common/`, so cargo builds no empty test target of it).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
