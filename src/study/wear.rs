@@ -2,7 +2,9 @@
 //!
 //! - **Sleeve shift**: arm movement, transfers and spasms move a fabric sleeve on the forearm.
 //!   Shifts arrive as a Poisson process, 1.0 per hour of wear (the paper reports a median of two
-//!   recalibrations a day, mostly after sleeve shift, over days of about two hours of wear); each
+//!   recalibrations a day, mostly after sleeve shift; the rate assumed days of about two hours of
+//!   wear, but a simulated day of two collection sessions and two or three tasks is about 45 min
+//!   of wear, so it sees about 0.75 shifts — one reason recalibrations are rarer here); each
 //!   moves one sleeve by Gaussian fractions of the 15 mm pitch (σ 0.3 around, 0.2 along, 2°
 //!   twist) — a little less than a fresh donning's spread.
 //! - **Impedance change**: sweat and drying change contact impedance: 0.4 events per hour, each
