@@ -127,14 +127,10 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 /// The per-day table and the summary.
 pub fn table(o: &StudyOutcome) -> String {
+    let (user, seed, start, days) = (&o.user, o.seed, o.start, o.days.len());
     let mut s = format!(
-        "simulated study of {} (seed {}), {} days from {} (--seed {} --start {} repeats it)\n\n",
-        o.user,
-        o.seed,
-        o.days.len(),
-        o.start,
-        o.seed,
-        o.start
+        "simulated study of {user} (seed {seed}), {days} days from {start} \
+         (--seed {seed} --start {start} repeats it)\n\n"
     );
     s.push_str("day  phase         left acc  right acc (k)  recal  tasks (time s, ✗ = not completed, switches)\n");
     for d in &o.days {

@@ -140,19 +140,15 @@ impl Windower {
         let mut rest = &filtered[..filtered.len() - filtered.len() % c];
         while !rest.is_empty() {
             // Accumulate up to the end of the current block in one pass.
-            let take = ((self.block_len - self.in_block) * c).min(rest.len());
+            let take = (self.frames_to_block_end() * c).min(rest.len());
             let (now, later) = rest.split_at(take);
             for frame in now.chunks_exact(c) {
                 for (a, x) in self.acc.iter_mut().zip(frame) {
                     *a += x * x;
                 }
             }
-            self.in_block += take / c;
-            self.n_seen += (take / c) as u64;
             rest = later;
-            if self.in_block == self.block_len {
-                self.close_block(&mut emit);
-            }
+            self.advance(take / c, &mut emit);
         }
     }
 

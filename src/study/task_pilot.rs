@@ -633,7 +633,7 @@ impl TaskPilot {
     /// again from where the object now lies and starts over. Not while the robot follows a
     /// room path: that plan's room runs would no longer match.
     fn regrasp_if_lost(&mut self, sim: &SimRobot) {
-        if self.regrasps >= MAX_REGRASPS || !self.room_runs.is_empty() {
+        if !self.may_start_over() {
             return;
         }
         let lost = self
@@ -654,7 +654,7 @@ impl TaskPilot {
             self.plan_done_since_s = None;
             return;
         }
-        if self.regrasps >= MAX_REGRASPS || !self.room_runs.is_empty() {
+        if !self.may_start_over() {
             return;
         }
         match self.plan_done_since_s {
@@ -665,6 +665,12 @@ impl TaskPilot {
             }
             Some(_) => {}
         }
+    }
+
+    /// Fresh starts left in this trial, and not while the robot follows a room path (that
+    /// plan's room runs would no longer match).
+    fn may_start_over(&self) -> bool {
+        self.regrasps < MAX_REGRASPS && self.room_runs.is_empty()
     }
 
     /// A fresh plan of the task from the scene as it is now (at most [`MAX_REGRASPS`] a trial).
