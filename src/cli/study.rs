@@ -127,9 +127,10 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 
 /// The per-day table and the summary.
 pub fn table(o: &StudyOutcome) -> String {
-    let (user, seed, start, days) = (&o.user, o.seed, o.start, o.days.len());
+    let (user, seed, start, n) = (&o.user, o.seed, o.start, o.days.len());
+    let days = if n == 1 { "day" } else { "days" };
     let mut s = format!(
-        "simulated study of {user} (seed {seed}), {days} days from {start} \
+        "simulated study of {user} (seed {seed}), {n} {days} from {start} \
          (--seed {seed} --start {start} repeats it)\n\n"
     );
     s.push_str("day  phase         left acc  right acc (k)  recal  tasks (time s, ✗ = not completed, switches)\n");
@@ -212,13 +213,13 @@ pub fn table(o: &StudyOutcome) -> String {
         ));
     }
     s.push_str(&format!(
-        "  recalibrations: median {} a day; {}\n",
+        "  recalibrations: median {} a day{}\n",
         opt(m.median_recalibrations_per_day, 1),
         m.recalibration_reasons
             .iter()
             .map(|(r, n)| format!("{r} {n}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+            .reduce(|a, b| format!("{a}, {b}"))
+            .map_or(String::new(), |r| format!("; {r}"))
     ));
     let t = &m.timing;
     s.push_str(&format!(
