@@ -69,6 +69,11 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     assert!(e.contains("no user 'nobody'"), "{e}");
     let e = fails(bin(d).args(["motion-test", "--user", "P01", "--classifier", "svm"]));
     assert!(e.contains("unknown classifier 'svm'"), "{e}");
+    let e = fails(bin(d).args(["motion-test", "--user", "P01", "--shift-around-mm", "500"]));
+    assert!(
+        e.contains("invalid --shift-around-mm 500: must be -120 to 120 mm"),
+        "{e}"
+    );
 
     calibrate(d);
 
@@ -150,6 +155,34 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     assert!(
         table.contains("wrist-flexion") && table.contains("totals:"),
         "{table}"
+    );
+
+    // sleeves turned half way round the forearm put the extensors' electrodes over the flexors
+    // (and back): the day's models, trained before, fail
+    let shifted = ok(bin(d).args([
+        "motion-test",
+        "--user",
+        "P01",
+        "--day",
+        DAY,
+        "--speed",
+        "100",
+        "--timeout-s",
+        "4",
+        "--prepare-s",
+        "1.5",
+        "--shift-around-mm",
+        "120",
+        "--format",
+        "json",
+    ]));
+    let s: serde_json::Value = serde_json::from_str(&shifted).expect(&shifted);
+    let mean = |v: &serde_json::Value| v["totals"]["mean_realtime_accuracy"].as_f64().unwrap();
+    assert!(
+        mean(&s) < 0.5 && mean(&s) < mean(&v) - 0.3,
+        "shifted {} against {}",
+        mean(&s),
+        mean(&v)
     );
 
     // targeted re-collection takes the two least accurate gestures of the latest test

@@ -50,7 +50,19 @@ pub struct MotionTestArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
+    /// Move both simulated sleeves this far around the forearm from the day's donning, mm (the
+    /// electrode pitch is 15 mm): how far a sleeve may shift before the day's models fail.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub shift_around_mm: f64,
+    /// Move both simulated sleeves this far along the forearm from the day's donning, mm.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub shift_along_mm: f64,
 }
+
+/// Largest sleeve shift `motion-test` simulates around the forearm: half its circumference.
+const MAX_SHIFT_AROUND_MM: f64 = 120.0;
+/// Largest shift along the forearm: half the grid's length.
+const MAX_SHIFT_ALONG_MM: f64 = 60.0;
 
 pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     if let Some(s) = a.speed
@@ -67,10 +79,20 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     if !(a.prepare_s.is_finite() && (0.0..=60.0).contains(&a.prepare_s)) {
         bail!("invalid --prepare-s {}: must be 0 to 60", a.prepare_s);
     }
+    for (flag, mm, max) in [
+        ("--shift-around-mm", a.shift_around_mm, MAX_SHIFT_AROUND_MM),
+        ("--shift-along-mm", a.shift_along_mm, MAX_SHIFT_ALONG_MM),
+    ] {
+        if !(mm.is_finite() && mm.abs() <= max) {
+            bail!("invalid {flag} {mm}: must be -{max} to {max} mm");
+        }
+    }
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
-    let (source, control) = crate::signal::sim::day_sleeves(a.seed, date, a.mains)?;
+    let mut sleeves = crate::signal::sim::day_config(a.seed, date, a.mains);
+    sleeves.donning = sleeves.donning.shifted(a.shift_around_mm, a.shift_along_mm);
+    let (source, control) = crate::signal::sim::prefetched_sleeves(sleeves)?;
     let clock: Arc<dyn Clock> = match a.speed {
         Some(s) => Arc::new(ScaledClock::new(s)),
         None => Arc::new(SystemClock::new()),
@@ -126,7 +148,15 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let record = outcome.context("the motion test stopped")?;
     match a.format {
         OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&record)?),
-        OutputFormat::Table => print!("{}", table(&record)),
+        OutputFormat::Table => {
+            if a.shift_around_mm != 0.0 || a.shift_along_mm != 0.0 {
+                println!(
+                    "both sleeves shifted {} mm around and {} mm along the forearm from the day's donning",
+                    a.shift_around_mm, a.shift_along_mm
+                );
+            }
+            print!("{}", table(&record))
+        }
     }
     Ok(())
 }

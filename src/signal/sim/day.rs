@@ -34,7 +34,15 @@ pub fn day_sleeves(
     date: NaiveDate,
     mains_hz: f64,
 ) -> Result<(Box<dyn SignalSource>, SimControl), SignalError> {
-    let s = SimulatedSleeves::new(day_config(seed, date, mains_hz))?;
+    prefetched_sleeves(day_config(seed, date, mains_hz))
+}
+
+/// Sleeves of any configuration as a source synthesised one 40 ms chunk ahead on its own
+/// thread (so a run's pace never waits on synthesis), and the handle that steers them.
+pub fn prefetched_sleeves(
+    cfg: SleevesConfig,
+) -> Result<(Box<dyn SignalSource>, SimControl), SignalError> {
+    let s = SimulatedSleeves::new(cfg)?;
     let control = s.control();
     let s: Box<dyn SignalSource> = Box::new(Prefetched::new(Box::new(s), 160)?);
     Ok((s, control))

@@ -96,6 +96,16 @@ impl Donning {
         }
     }
 
+    /// Both sleeves moved further by `around_mm` around and `along_mm` along the forearm: a
+    /// sleeve shift on top of this donning, to test how far a model trained before it holds.
+    pub fn shifted(mut self, around_mm: f64, along_mm: f64) -> Self {
+        for p in &mut self.placement {
+            p.around_mm += around_mm;
+            p.along_mm += along_mm;
+        }
+        self
+    }
+
     /// Adds one faulty contact of each kind at seeded positions on each arm (for demos/tests).
     pub fn with_demo_faults(mut self, seed: u64) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00ba_dc04_7ac7);

@@ -14,7 +14,7 @@ pub mod donning;
 pub mod participant;
 pub mod sleeves;
 
-pub use day::{day_config, day_sleeves};
+pub use day::{day_config, day_sleeves, prefetched_sleeves};
 pub use donning::{BadChannel, BadKind, Donning};
 pub use participant::{AttemptVariability, Participant};
 pub use sleeves::{ArmCommand, SimControl, SimulatedSleeves, SleevesConfig};
