@@ -133,6 +133,48 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
     assert_eq!(out.summary.spearman_day_vs_cup_time.n, n_cup);
 }
 
+/// A researcher who finds the Motion Test after the day's training below their threshold
+/// recalibrates before the first task, as after a trial: here every check counts as failed and
+/// one recalibration a day is allowed, so the one there is must be the morning's.
+#[test]
+fn a_failed_check_after_training_recalibrates_before_the_first_task() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = paths(dir.path());
+    let store = Store::open(&paths.db).unwrap();
+    let mut cfg = StudyConfig::paper("p-morning", 5, "2026-03-02".parse().unwrap());
+    cfg.days = 1;
+    cfg.collection_sessions = 1;
+    cfg.task_time_limit_s = 15.0;
+    cfg.recalibrate_below = 1.01;
+    cfg.max_recalibrations = 1;
+    cfg.protocols = protocols();
+    let mut steps = Vec::new();
+    let out = run_study(&store, &paths, &cfg, &mut |e| {
+        if let myoteleop::study::StudyEvent::Step { what, .. } = e {
+            steps.push(what);
+        }
+    })
+    .unwrap();
+    let d = &out.days[0];
+    assert_eq!(d.recalibrations, 1);
+    assert_eq!(d.collection_sessions, 2);
+    let recal = store.recalibrations("p-morning", Some(d.date)).unwrap();
+    assert_eq!(recal.len(), 1);
+    assert!(
+        recal[0].note.ends_with("after the day's training"),
+        "{}",
+        recal[0].note
+    );
+    // the recalibration comes before the first task, and every check is stored
+    let at = |prefix: &str| steps.iter().position(|s| s.starts_with(prefix)).unwrap();
+    assert!(at("recalibration") < at("task "), "{steps:?}");
+    assert_eq!(d.motion_test_accuracy.len(), 1 + 1 + d.tasks.len());
+    assert_eq!(
+        store.motion_tests("p-morning", Some(d.date)).unwrap().len(),
+        d.motion_test_accuracy.len()
+    );
+}
+
 fn bin(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("myoteleop").unwrap();
     c.env("MYOTELEOP_DB", paths(dir).db);

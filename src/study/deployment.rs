@@ -5,9 +5,9 @@
 //!
 //! A day ([`day_plan`]): the sleeves are donned ([`Wear`]); MVC; two daily collection
 //! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
-//! "today" scope) and a Motion Test; then the day's task trials. After each trial the
-//! researcher checks online control with a Motion Test; when its mean real-time accuracy is
-//! below [`StudyConfig::recalibrate_below`] they recalibrate — log the reason (sleeve shift if
+//! "today" scope) and a Motion Test; then the day's task trials. After the training and after
+//! each trial the researcher checks online control with a Motion Test; when its mean real-time
+//! accuracy is below [`StudyConfig::recalibrate_below`] they recalibrate — log the reason (sleeve shift if
 //! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
 //! re-collection of the gestures the test found weakest, retrain on the whole day and check
 //! again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
@@ -48,8 +48,7 @@ use crate::protocol::plan::cued_gestures;
 use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::robot::tasks::{Task, TaskId};
 use crate::signal::acquisition::AcquisitionConfig;
-use crate::signal::prefetch::Prefetched;
-use crate::signal::sim::{SimControl, SimulatedSleeves, day_config};
+use crate::signal::sim::{SimControl, day_config, prefetched_sleeves};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{
     Day, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason,
@@ -230,6 +229,18 @@ pub fn run_study(
     })
 }
 
+/// The day's calibration state: the active models, the last Motion Test and what the
+/// recalibrations did.
+struct Calibration {
+    model: DayReport,
+    check: MotionTestRecord,
+    /// Every Motion Test's mean real-time accuracy, in order.
+    motion_acc: Vec<f64>,
+    reasons: Vec<RecalibrationReason>,
+    /// Collection sessions of the day, re-collections included.
+    sessions: u32,
+}
+
 /// Runs `f`, adding its wall-clock time to `seconds`.
 fn timed<T>(seconds: &mut f64, f: impl FnOnce() -> T) -> T {
     let t = Instant::now();
@@ -322,12 +333,18 @@ impl Study<'_> {
             }
             Ok::<_, StudyError>(())
         })?;
-        let mut model = timed(&mut timing.training_s, || self.train(date, &[], on))?;
-        let mut check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
-        let mut motion_acc = vec![check.totals.mean_realtime_accuracy];
+        let model = timed(&mut timing.training_s, || self.train(date, &[], on))?;
+        let check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
+        let mut cal = Calibration {
+            motion_acc: vec![check.totals.mean_realtime_accuracy],
+            model,
+            check,
+            reasons: Vec::new(),
+            sessions: self.cfg.collection_sessions,
+        };
+        // the check after training is the researcher's first look at online control
+        self.recalibrate_if_needed(date, "the day's training", &mut cal, &mut timing, on)?;
 
-        let mut reasons = Vec::new();
-        let mut sessions = self.cfg.collection_sessions;
         let mut tasks = Vec::new();
         for planned in &plan.tasks {
             let t = Instant::now();
@@ -350,45 +367,17 @@ impl Study<'_> {
                 tlx_median: questionnaire.map(|q| q.1),
             });
             // the researcher's check of online control
-            check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
-            motion_acc.push(check.totals.mean_realtime_accuracy);
-            if check.totals.mean_realtime_accuracy < self.cfg.recalibrate_below
-                && (reasons.len() as u32) < self.cfg.max_recalibrations
-            {
-                let reason = self.reason();
-                reasons.push(reason);
-                on(StudyEvent::Step {
-                    day: plan.day,
-                    what: format!("recalibration ({reason:?})"),
-                });
-                self.store.add_recalibration(&RecalibrationEvent {
-                    user: self.cfg.user.clone(),
-                    date,
-                    at_utc: now_utc(),
-                    reason,
-                    note: format!(
-                        "Motion Test mean real-time accuracy {:.0} % after {}",
-                        100.0 * check.totals.mean_realtime_accuracy,
-                        planned.task.name()
-                    ),
-                })?;
-                let targeted = self.cfg.protocols.targeted.clone();
-                let weakest = check.online_accuracy();
-                let arms = self.arms_recollected(&targeted, &weakest)?;
-                timed(&mut timing.collection_s, || {
-                    self.session(date, targeted, weakest)
-                })?;
-                sessions += 1;
-                // only the arms with new gestures' data get a new model; the other keeps its own
-                let retrained = timed(&mut timing.training_s, || self.train(date, &arms, on))?;
-                model.arms.retain(|a| !arms.contains(&a.arm));
-                model.arms.extend(retrained.arms);
-                model.arms.sort_by_key(|a| a.arm);
-                self.wear.calibrated();
-                check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
-                motion_acc.push(check.totals.mean_realtime_accuracy);
-            }
+            cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
+            cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
+            self.recalibrate_if_needed(date, planned.task.name(), &mut cal, &mut timing, on)?;
         }
+        let Calibration {
+            model,
+            reasons,
+            sessions,
+            motion_acc,
+            ..
+        } = cal;
         let accuracy = |arm: Arm| {
             model
                 .arms
@@ -419,6 +408,57 @@ impl Study<'_> {
             tasks,
             timing,
         })
+    }
+
+    /// When the last Motion Test (`cal.check`, run after `after`) is below the researcher's
+    /// threshold and the day has room, recalibrates: logs the reason, re-collects the weakest
+    /// gestures, retrains the arms that perform them on the whole day and checks again.
+    fn recalibrate_if_needed(
+        &mut self,
+        date: NaiveDate,
+        after: &str,
+        cal: &mut Calibration,
+        timing: &mut DayTiming,
+        on: &mut dyn FnMut(StudyEvent),
+    ) -> Result<(), StudyError> {
+        let accuracy = cal.check.totals.mean_realtime_accuracy;
+        if accuracy >= self.cfg.recalibrate_below
+            || cal.reasons.len() as u32 >= self.cfg.max_recalibrations
+        {
+            return Ok(());
+        }
+        let reason = self.reason();
+        cal.reasons.push(reason);
+        on(StudyEvent::Step {
+            day: self.day,
+            what: format!("recalibration ({reason:?})"),
+        });
+        self.store.add_recalibration(&RecalibrationEvent {
+            user: self.cfg.user.clone(),
+            date,
+            at_utc: now_utc(),
+            reason,
+            note: format!(
+                "Motion Test mean real-time accuracy {:.0} % after {after}",
+                100.0 * accuracy
+            ),
+        })?;
+        let targeted = self.cfg.protocols.targeted.clone();
+        let weakest = cal.check.online_accuracy();
+        let arms = self.arms_recollected(&targeted, &weakest)?;
+        timed(&mut timing.collection_s, || {
+            self.session(date, targeted, weakest)
+        })?;
+        cal.sessions += 1;
+        // only the arms with new gestures' data get a new model; the other keeps its own
+        let retrained = timed(&mut timing.training_s, || self.train(date, &arms, on))?;
+        cal.model.arms.retain(|a| !arms.contains(&a.arm));
+        cal.model.arms.extend(retrained.arms);
+        cal.model.arms.sort_by_key(|a| a.arm);
+        self.wear.calibrated();
+        cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
+        cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
+        Ok(())
     }
 
     fn user(&self) -> Result<User, StudyError> {
@@ -455,10 +495,7 @@ impl Study<'_> {
         cfg.donning = self.wear.donning.clone();
         cfg.seed = self.next_seed();
         self.skill.tire(&mut cfg.participant);
-        let s = SimulatedSleeves::new(cfg).map_err(|e| e.to_string())?;
-        let control = s.control();
-        let s = Prefetched::new(Box::new(s), 160).map_err(|e| e.to_string())?;
-        Ok((Box::new(s), control))
+        prefetched_sleeves(cfg).map_err(|e| e.to_string())
     }
 
     fn acquisition() -> AcquisitionConfig {
