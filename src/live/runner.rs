@@ -675,6 +675,9 @@ fn run_inner(
             trial.completed = true;
             break None;
         }
+        if let Some(why) = pilot.as_ref().and_then(|tp| tp.gave_up()) {
+            break Some(format!("the participant gave up: {why}"));
+        }
         if now_ms >= p.setup.time_limit_s * 1000.0 {
             break Some(format!("time limit of {} s", p.setup.time_limit_s));
         }

@@ -71,7 +71,7 @@ const PRECISE_DRIVE_TOL_M: f64 = 0.015;
 fn tolerance_for(subgoal: &Subgoal, dof: Dof) -> f64 {
     match (subgoal, dof) {
         (Subgoal::ReachPoint { .. }, Dof::Lift | Dof::Arm | Dof::BaseLinear) => REACH_AXIS_TOL_M,
-        (Subgoal::DriveTo(b), Dof::BaseLinear) if b.tol_m <= 0.01 => PRECISE_DRIVE_TOL_M,
+        (Subgoal::DriveTo(b), Dof::BaseLinear) if b.is_precise() => PRECISE_DRIVE_TOL_M,
         _ => pilot_tolerance(dof),
     }
 }
@@ -122,6 +122,10 @@ const MAX_REGRASPS: u32 = 2;
 /// starts over (the trial ends the moment the task's criterion holds, so any wait would do;
 /// two seconds is a look at the scene).
 const UNFINISHED_AFTER_S: f64 = 2.0;
+/// Stops of the collision monitor short of a waypoint after which the user goes on without it.
+const WAYPOINT_STOPS: u32 = 3;
+/// A lost object lying this close (horizontally) to the user's mouth fell on the participant.
+const ON_THE_USER_M: f64 = 0.4;
 /// An aperture (m) the user reads as "open" at a grasp: wider than any graspable object's
 /// width is not needed, only clearly not closed.
 const GRASP_OPEN_M: f64 = 0.03;
@@ -326,6 +330,12 @@ pub struct TaskPilot {
     regrasps: u32,
     /// When the last subgoal of the plan was done (s), while the task is not complete.
     plan_done_since_s: Option<f64>,
+    /// Times the collision monitor stopped the base at the current subgoal.
+    monitor_stops: u32,
+    /// The monitor held the base at the last look.
+    was_stopped: bool,
+    /// Why the participant ended the trial, when it cannot be finished.
+    gave_up: Option<String>,
     /// The fingers were seen open at the current grasp subgoal.
     grasp_seen_open: bool,
 }
@@ -347,6 +357,9 @@ impl TaskPilot {
             regrasps: 0,
             plan_done_since_s: None,
             grasp_seen_open: false,
+            monitor_stops: 0,
+            was_stopped: false,
+            gave_up: None,
         }
     }
 
@@ -630,10 +643,12 @@ impl TaskPilot {
 
     /// What a user does on seeing the gripper lose the object it carried (a misdecoded
     /// gripper command opens it, and the object falls), or close on nothing: plans the task
-    /// again from where the object now lies and starts over. Not while the robot follows a
-    /// room path: that plan's room runs would no longer match.
+    /// again from where the object now lies and starts over — unless it fell on the
+    /// participant (a spilled drink: the researcher ends the trial) or the fresh starts are used
+    /// up (they give up). Not while the robot follows a room path: that plan's room runs would
+    /// no longer match.
     fn regrasp_if_lost(&mut self, sim: &SimRobot) {
-        if !self.may_start_over() {
+        if !self.room_runs.is_empty() {
             return;
         }
         let lost = self
@@ -642,8 +657,37 @@ impl TaskPilot {
         if lost.is_none() && !self.missed_grasp(sim) {
             return;
         }
-        tracing::debug!(lost = ?lost, at = self.done, "object lost or grasp missed: planning again");
-        self.start_over(sim);
+        let lies_at = lost
+            .and_then(|id| sim.object_pose(id))
+            .map(|p| p.translation.vector);
+        tracing::debug!(lost = ?lost, at = self.done, lies_at = ?lies_at, base = ?sim.state().base,
+            "object lost or grasp missed");
+        let mouth = crate::robot::home::USER_MOUTH;
+        if let (Some(id), Some(p)) = (lost, lies_at)
+            && (p.x - mouth[0]).hypot(p.y - mouth[1]) < ON_THE_USER_M
+        {
+            // a drink spilled on the participant: the researcher ends the trial
+            self.give_up(format!("the {} fell on the participant", id.name()));
+        } else if self.may_start_over() {
+            self.start_over(sim);
+        } else {
+            self.give_up(format!(
+                "the object was lost again after {MAX_REGRASPS} fresh starts"
+            ));
+        }
+    }
+
+    /// The participant (and the researcher watching) end a trial that cannot be finished.
+    fn give_up(&mut self, why: String) {
+        if self.gave_up.is_none() {
+            tracing::debug!(why = %why, "the participant gives up");
+            self.gave_up = Some(why);
+        }
+    }
+
+    /// Why the participant ended the trial, if they did: the live runner ends it there.
+    pub fn gave_up(&self) -> Option<&str> {
+        self.gave_up.as_deref()
     }
 
     /// The whole plan done and the task still not complete ([`UNFINISHED_AFTER_S`] later: the
@@ -654,16 +698,46 @@ impl TaskPilot {
             self.plan_done_since_s = None;
             return;
         }
-        if !self.may_start_over() {
+        if !self.room_runs.is_empty() {
             return;
         }
         match self.plan_done_since_s {
             None => self.plan_done_since_s = Some(now_s),
             Some(t) if now_s - t >= UNFINISHED_AFTER_S => {
-                tracing::debug!(task = ?self.task, "plan done, task not complete: planning again");
-                self.start_over(sim);
+                tracing::debug!(task = ?self.task, "plan done, task not complete");
+                if self.may_start_over() {
+                    self.start_over(sim);
+                } else {
+                    self.give_up(format!(
+                        "the task was not done after {MAX_REGRASPS} fresh starts"
+                    ));
+                }
             }
             Some(_) => {}
+        }
+    }
+
+    /// A waypoint (a drive that only sets up a straight approach, not a precise one) the
+    /// collision monitor has stopped the base short of [`WAYPOINT_STOPS`] times: the user goes
+    /// on to the next subgoal without it, as a person does who sees the robot will not get
+    /// there — a fresh plan after a lost object can put one inside the monitor's stop zone of
+    /// the table, where a replayed cup trial backed into it and was stopped for 400 s.
+    fn skip_blocked_waypoint(&mut self, monitor_stop: bool) {
+        let onset = monitor_stop && !self.was_stopped;
+        self.was_stopped = monitor_stop;
+        let Some(Subgoal::DriveTo(b)) = self.plan.get(self.done) else {
+            return;
+        };
+        if b.is_precise() || !onset {
+            return;
+        }
+        self.monitor_stops += 1;
+        if self.monitor_stops >= WAYPOINT_STOPS {
+            tracing::debug!(
+                at = self.done,
+                "the monitor keeps the base from a waypoint: going on without it"
+            );
+            self.next_subgoal();
         }
     }
 
@@ -681,8 +755,17 @@ impl TaskPilot {
         self.plan_done_since_s = None;
         self.redrives = 0;
         self.grasp_seen_open = false;
+        self.monitor_stops = 0;
         self.align = self.align_use(0);
         self.regrasps += 1;
+    }
+
+    /// The current subgoal is done (or given up): on to the next.
+    fn next_subgoal(&mut self) {
+        self.done += 1;
+        self.settled_since_s = None;
+        self.monitor_stops = 0;
+        self.align = self.align_use(self.done);
     }
 
     /// Subgoals done and in the plan.
@@ -732,6 +815,7 @@ impl TaskPilot {
             self.regrasp_if_lost(sim);
             self.start_over_if_unfinished(now_s, sim);
             self.redrive_if_out_of_reach(sim, monitor_stop);
+            self.skip_blocked_waypoint(monitor_stop);
         }
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
@@ -743,9 +827,7 @@ impl TaskPilot {
                     || self.coarse_drive(self.done, sim)
                     || (settled && self.settled_since_s.is_some_and(|t| now_s - t >= SETTLE_S))
                 {
-                    self.done += 1;
-                    self.settled_since_s = None;
-                    self.align = self.align_use(self.done);
+                    self.next_subgoal();
                     Vec::new()
                 } else {
                     if !settled {
@@ -945,10 +1027,64 @@ mod tests {
             tp.regrasp_if_lost(&sim);
             assert_eq!(tp.progress(), (0, task.plan(&sim).len()), "start {n}");
         }
-        // then the user keeps trying as things are
+        // then the user gives up, and the runner ends the trial there
+        assert_eq!(tp.gave_up(), None);
         tp.done = grasp + 2;
         tp.regrasp_if_lost(&sim);
         assert_eq!(tp.progress().0, grasp + 2);
+        assert_eq!(
+            tp.gave_up(),
+            Some("the object was lost again after 2 fresh starts")
+        );
+    }
+
+    #[test]
+    fn a_cup_lost_on_the_participant_ends_the_trial_instead_of_a_fresh_start() {
+        use crate::robot::home::{Placement, USER_MOUTH};
+
+        // the cup lies at the user's face (as one did when a misdecoded command opened the
+        // gripper at the mouth): a drink spilled on them, which nobody regrasps
+        let mut task = Task::new(TaskId::DrinkFromCup, 1);
+        let at_face = Placement::on(USER_MOUTH[0] + 0.05, USER_MOUTH[1], 0.0, 0.75);
+        task.setup.places.push((ObjectId::Cup, at_face));
+        let sim = task.start().expect("robot");
+        let (mut tp, grasp) = cup_pilot(&task, &sim);
+        tp.done = grasp + 2;
+        tp.regrasp_if_lost(&sim);
+        assert_eq!(tp.gave_up(), Some("the cup fell on the participant"));
+        assert_eq!(tp.progress().0, grasp + 2, "no fresh start");
+    }
+
+    #[test]
+    fn a_waypoint_the_monitor_keeps_the_base_from_is_left_out_after_three_stops() {
+        let task = Task::new(TaskId::DrinkFromCup, 1);
+        let sim = task.start().expect("robot");
+        let (mut tp, _) = cup_pilot(&task, &sim);
+        let drive = |tp: &TaskPilot, i: usize| match tp.plan[i] {
+            Subgoal::DriveTo(b) => Some(b.is_precise()),
+            _ => None,
+        };
+        // the cup plan's first drive is the waypoint 0.6 m behind the grasp pose, then the
+        // precise drive to it
+        let waypoint = (0..tp.plan.len())
+            .find(|&i| drive(&tp, i) == Some(false))
+            .expect("a waypoint");
+        assert_eq!(drive(&tp, waypoint + 1), Some(true));
+        tp.done = waypoint;
+        // a held base counts once per stop, however long the stop lasts
+        for stop in 1..WAYPOINT_STOPS {
+            for held in [true, true, true, false] {
+                tp.skip_blocked_waypoint(held);
+            }
+            assert_eq!(tp.progress().0, waypoint, "stop {stop}");
+        }
+        tp.skip_blocked_waypoint(true);
+        assert_eq!(tp.progress().0, waypoint + 1);
+        // a precise drive is never left out: a reach is computed from it
+        for held in [true, false].repeat(2 * WAYPOINT_STOPS as usize) {
+            tp.skip_blocked_waypoint(held);
+        }
+        assert_eq!(tp.progress().0, waypoint + 1);
     }
 
     #[test]
@@ -977,11 +1113,16 @@ mod tests {
             assert_eq!(tp.progress(), (0, n), "start {start}");
             t += 100.0;
         }
-        // then the user leaves things as they are
+        // then the user gives up
         tp.done = n;
         tp.start_over_if_unfinished(t, &sim);
+        assert_eq!(tp.gave_up(), None);
         tp.start_over_if_unfinished(t + 10.0, &sim);
         assert_eq!(tp.progress().0, n);
+        assert_eq!(
+            tp.gave_up(),
+            Some("the task was not done after 2 fresh starts")
+        );
     }
 
     /// `task`'s starting scene with the fingers `gripper_m` apart.

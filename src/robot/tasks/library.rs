@@ -248,7 +248,7 @@ fn top_grasp(
 fn first_precise(p: &[Subgoal]) -> BasePose {
     p.iter()
         .find_map(|g| match g {
-            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => {
+            Subgoal::DriveTo(b) if b.is_precise() => {
                 Some(BasePose::new(b.x_m, b.y_m, b.heading_rad))
             }
             _ => None,

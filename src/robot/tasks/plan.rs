@@ -35,6 +35,12 @@ impl BaseTarget {
             tol_rad: 0.01,
         }
     }
+
+    /// A drive a reach or a grasp is computed from ([`BaseTarget::precise`]), not a waypoint
+    /// that only sets up the approach.
+    pub fn is_precise(&self) -> bool {
+        self.tol_m <= 0.01
+    }
 }
 
 /// Joint positions to reach; `None` leaves a joint where it is.
