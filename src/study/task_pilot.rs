@@ -68,10 +68,17 @@ const REACH_AXIS_TOL_M: f64 = 0.012;
 /// the base from coming closer). One 100 ms slot moves the base 1 cm in the slowest mode.
 const PRECISE_DRIVE_TOL_M: f64 = 0.015;
 
+/// At a release the user opens the gripper all the way (it stops at its 9 cm limit) rather than
+/// to within the 5 mm of a pose: the lid is let go only above 8.9 cm (its 8.4 cm width and the
+/// release margin), so a gripper left at 8.6 cm held it — three of six replayed lid-on-cup
+/// trials waited there, fingers "open", until the time limit.
+const RELEASE_OPEN_TOL_M: f64 = 0.0005;
+
 fn tolerance_for(subgoal: &Subgoal, dof: Dof) -> f64 {
     match (subgoal, dof) {
         (Subgoal::ReachPoint { .. }, Dof::Lift | Dof::Arm | Dof::BaseLinear) => REACH_AXIS_TOL_M,
         (Subgoal::DriveTo(b), Dof::BaseLinear) if b.is_precise() => PRECISE_DRIVE_TOL_M,
+        (Subgoal::Release, Dof::Gripper) => RELEASE_OPEN_TOL_M,
         _ => pilot_tolerance(dof),
     }
 }
