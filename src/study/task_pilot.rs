@@ -133,6 +133,12 @@ const UNFINISHED_AFTER_S: f64 = 2.0;
 const WAYPOINT_STOPS: u32 = 3;
 /// A lost object lying this close (horizontally) to the user's mouth fell on the participant.
 const ON_THE_USER_M: f64 = 0.4;
+/// Trying to close the fingers at a grasp for this long (s) without them closing
+/// [`GRASP_PROGRESS_M`] — something is between or against them — the user calls the grasp
+/// missed. Generous: a mode switch to the gripper and a misdecoded pulse or two fit in it.
+const GRASP_STUCK_S: f64 = 15.0;
+/// Closing by less than this (m) is not closing.
+const GRASP_PROGRESS_M: f64 = 0.005;
 /// An aperture (m) the user reads as "open" at a grasp: wider than any graspable object's
 /// width is not needed, only clearly not closed.
 const GRASP_OPEN_M: f64 = 0.03;
@@ -345,6 +351,8 @@ pub struct TaskPilot {
     gave_up: Option<String>,
     /// The fingers were seen open at the current grasp subgoal.
     grasp_seen_open: bool,
+    /// Since when (s) and from what aperture (m) the fingers have not closed at this grasp.
+    grasp_stuck_since: Option<(f64, f64)>,
 }
 
 impl TaskPilot {
@@ -364,6 +372,7 @@ impl TaskPilot {
             regrasps: 0,
             plan_done_since_s: None,
             grasp_seen_open: false,
+            grasp_stuck_since: None,
             monitor_stops: 0,
             was_stopped: false,
             gave_up: None,
@@ -630,22 +639,43 @@ impl TaskPilot {
         held
     }
 
-    /// Whether the fingers, seen open at the current grasp of an object or of the curtain's
-    /// edge, closed on nothing (when they take hold they stop at the object's width).
-    fn missed_grasp(&mut self, sim: &SimRobot) -> bool {
+    /// Whether the grasp failed: the fingers, seen open at the current grasp of an object or of
+    /// the curtain's edge, closed on nothing (when they take hold they stop at the object's
+    /// width), closed on another object than the plan's (a replayed lid-on-cup trial took the
+    /// cup beside the lid and tried to close on it for 460 s), or have not closed for
+    /// [`GRASP_STUCK_S`] of trying.
+    fn missed_grasp(&mut self, now_s: f64, sim: &SimRobot) -> bool {
         // an object's grasp or the curtain's edge (`object: None`)
-        let Some(Subgoal::Grasp { .. }) = self.plan.get(self.done) else {
+        let Some(&Subgoal::Grasp { object }) = self.plan.get(self.done) else {
             self.grasp_seen_open = false;
+            self.grasp_stuck_since = None;
             return false;
         };
         let aperture_m = sim.state().joints.gripper_m;
-        if sim.held().is_some() {
-            return false;
+        match (sim.held(), object) {
+            // the fingers took the cup beside the lid: the user sees the wrong thing held
+            (Some(Held::Object { id, .. }), Some(want)) if id != want => return true,
+            (Some(_), _) => {
+                self.grasp_stuck_since = None;
+                return false;
+            }
+            (None, _) => {}
         }
         if aperture_m > GRASP_OPEN_M {
             self.grasp_seen_open = true;
         }
-        self.grasp_seen_open && aperture_m <= pilot_tolerance(Dof::Gripper)
+        if self.grasp_seen_open && aperture_m <= pilot_tolerance(Dof::Gripper) {
+            return true;
+        }
+        match self.grasp_stuck_since {
+            Some((since_s, from_m)) if from_m - aperture_m < GRASP_PROGRESS_M => {
+                now_s - since_s >= GRASP_STUCK_S
+            }
+            _ => {
+                self.grasp_stuck_since = Some((now_s, aperture_m));
+                false
+            }
+        }
     }
 
     /// What a user does on seeing the gripper lose the object it carried (a misdecoded
@@ -654,14 +684,14 @@ impl TaskPilot {
     /// participant (a spilled drink: the researcher ends the trial) or the fresh starts are used
     /// up (they give up). Not while the robot follows a room path: that plan's room runs would
     /// no longer match.
-    fn regrasp_if_lost(&mut self, sim: &SimRobot) {
+    fn regrasp_if_lost(&mut self, now_s: f64, sim: &SimRobot) {
         if !self.room_runs.is_empty() {
             return;
         }
         let lost = self
             .should_hold()
             .filter(|&id| !matches!(sim.held(), Some(Held::Object { id: h, .. }) if h == id));
-        if lost.is_none() && !self.missed_grasp(sim) {
+        if lost.is_none() && !self.missed_grasp(now_s, sim) {
             return;
         }
         let lies_at = lost
@@ -677,9 +707,13 @@ impl TaskPilot {
             self.give_up(format!("the {} fell on the participant", id.name()));
         } else if self.may_start_over() {
             self.start_over(sim);
-        } else {
+        } else if lost.is_some() {
             self.give_up(format!(
                 "the object was lost again after {MAX_REGRASPS} fresh starts"
+            ));
+        } else {
+            self.give_up(format!(
+                "a grasp failed again after {MAX_REGRASPS} fresh starts"
             ));
         }
     }
@@ -762,6 +796,7 @@ impl TaskPilot {
         self.plan_done_since_s = None;
         self.redrives = 0;
         self.grasp_seen_open = false;
+        self.grasp_stuck_since = None;
         self.monitor_stops = 0;
         self.align = self.align_use(0);
         self.regrasps += 1;
@@ -818,8 +853,11 @@ impl TaskPilot {
             pilot.update(now_s, live, mode, mapping, if wait { &[] } else { goals });
         };
         let waiting = self.follow_alignment(now_s, align);
-        if !waiting {
-            self.regrasp_if_lost(sim);
+        if waiting {
+            // the fingers wait with the user: no grasp is being tried
+            self.grasp_stuck_since = None;
+        } else {
+            self.regrasp_if_lost(now_s, sim);
             self.start_over_if_unfinished(now_s, sim);
             self.redrive_if_out_of_reach(sim, monitor_stop);
             self.skip_blocked_waypoint(monitor_stop);
@@ -1026,18 +1064,18 @@ mod tests {
         let (mut tp, grasp) = cup_pilot(&task, &sim);
         // before the grasp nothing is missing
         tp.done = grasp;
-        tp.regrasp_if_lost(&sim);
+        tp.regrasp_if_lost(0.0, &sim);
         assert_eq!(tp.progress().0, grasp);
         // past it with an empty gripper (the cup fell): plan again, from the start
         for n in 1..=MAX_REGRASPS {
             tp.done = grasp + 2;
-            tp.regrasp_if_lost(&sim);
+            tp.regrasp_if_lost(0.0, &sim);
             assert_eq!(tp.progress(), (0, task.plan(&sim).len()), "start {n}");
         }
         // then the user gives up, and the runner ends the trial there
         assert_eq!(tp.gave_up(), None);
         tp.done = grasp + 2;
-        tp.regrasp_if_lost(&sim);
+        tp.regrasp_if_lost(0.0, &sim);
         assert_eq!(tp.progress().0, grasp + 2);
         assert_eq!(
             tp.gave_up(),
@@ -1057,7 +1095,7 @@ mod tests {
         let sim = task.start().expect("robot");
         let (mut tp, grasp) = cup_pilot(&task, &sim);
         tp.done = grasp + 2;
-        tp.regrasp_if_lost(&sim);
+        tp.regrasp_if_lost(0.0, &sim);
         assert_eq!(tp.gave_up(), Some("the cup fell on the participant"));
         assert_eq!(tp.progress().0, grasp + 2, "no fresh start");
     }
@@ -1149,12 +1187,12 @@ mod tests {
         let (mut tp, grasp) = cup_pilot(&task, &open);
         // arriving at the grasp with the fingers closed is not a miss: they have not closed yet
         tp.done = grasp;
-        tp.regrasp_if_lost(&closed);
+        tp.regrasp_if_lost(0.0, &closed);
         assert_eq!(tp.progress().0, grasp);
         // open, then closed with nothing in them: a miss
-        tp.regrasp_if_lost(&open);
+        tp.regrasp_if_lost(0.0, &open);
         assert_eq!(tp.progress().0, grasp);
-        tp.regrasp_if_lost(&closed);
+        tp.regrasp_if_lost(0.0, &closed);
         assert_eq!(tp.progress().0, 0);
 
         // the same at the curtain's edge, which is no object (a replayed trial closed the
@@ -1169,10 +1207,66 @@ mod tests {
             .position(|g| matches!(g, Subgoal::Grasp { object: None }))
             .expect("the curtain task grasps the edge");
         tp.done = grasp;
-        tp.regrasp_if_lost(&open);
+        tp.regrasp_if_lost(0.0, &open);
         assert_eq!(tp.progress().0, grasp);
-        tp.regrasp_if_lost(&closed);
+        tp.regrasp_if_lost(0.0, &closed);
         assert_eq!(tp.progress().0, 0);
+    }
+
+    #[test]
+    fn fingers_that_do_not_close_at_a_grasp_for_fifteen_seconds_are_a_missed_grasp() {
+        let task = Task::new(TaskId::DrinkFromCup, 1);
+        // open 8 cm and staying so: pressed against something
+        let stuck = with_gripper(&task, 0.08);
+        let (mut tp, grasp) = cup_pilot(&task, &stuck);
+        tp.done = grasp;
+        for t in [100.0, 105.0, 100.0 + GRASP_STUCK_S - 0.1] {
+            tp.regrasp_if_lost(t, &stuck);
+            assert_eq!(tp.progress().0, grasp, "at {t} s");
+        }
+        // closing resets the wait: 5 mm closer is progress
+        let closing = with_gripper(&task, 0.08 - GRASP_PROGRESS_M);
+        tp.regrasp_if_lost(100.0 + GRASP_STUCK_S, &closing);
+        assert_eq!(tp.progress().0, grasp);
+        tp.regrasp_if_lost(100.0 + 2.0 * GRASP_STUCK_S - 0.1, &closing);
+        assert_eq!(tp.progress().0, grasp);
+        tp.regrasp_if_lost(100.0 + 2.0 * GRASP_STUCK_S, &closing);
+        assert_eq!(tp.progress().0, 0, "a fresh start");
+    }
+
+    #[test]
+    fn the_wrong_object_in_the_fingers_is_a_missed_grasp() {
+        use crate::signal::sim::SimControl;
+        use crate::study::pilot::PilotConfig;
+
+        let mut task = Task::new(TaskId::LidOnCup, 1);
+        let sim = task.start().expect("robot");
+        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
+        let mut tp = TaskPilot::new(pilot, &task, &sim);
+        let grasp = tp
+            .plan
+            .iter()
+            .position(|g| {
+                matches!(
+                    g,
+                    Subgoal::Grasp {
+                        object: Some(ObjectId::Lid)
+                    }
+                )
+            })
+            .expect("the task grasps the lid");
+        // the cup in the gripper at the lid's grasp
+        task.setup.held = Some(ObjectId::Cup);
+        let holding_cup = task.start().expect("robot");
+        tp.done = grasp;
+        tp.regrasp_if_lost(0.0, &holding_cup);
+        assert_eq!(tp.progress().0, 0, "a fresh start");
+        // the lid itself is the grasp done, not a miss
+        task.setup.held = Some(ObjectId::Lid);
+        let holding_lid = task.start().expect("robot");
+        tp.done = grasp;
+        tp.regrasp_if_lost(0.0, &holding_lid);
+        assert_eq!(tp.progress().0, grasp);
     }
 
     #[test]
