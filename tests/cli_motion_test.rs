@@ -42,6 +42,23 @@ fn calibrate(d: &Path) {
     }
 }
 
+/// P01's Motion Test on DAY at 100x (4 s timeout, 1.5 s relax) with `extra` options, as JSON.
+fn motion_test_json(d: &Path, extra: &[&str]) -> serde_json::Value {
+    let json = ok(bin(d)
+        .args([
+            "motion-test",
+            "--user",
+            "P01",
+            "--day",
+            DAY,
+            "--speed",
+            "100",
+        ])
+        .args(["--timeout-s", "4", "--prepare-s", "1.5", "--format", "json"])
+        .args(extra));
+    serde_json::from_str(&json).expect(&json)
+}
+
 #[test]
 fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let dir = tempfile::tempdir().unwrap();
@@ -79,22 +96,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
 
     // the day's CNNs, then the Motion Test decodes with them
     ok(bin(d).args(["train", "--user", "P01", "--day", DAY]));
-    let json = ok(bin(d).args([
-        "motion-test",
-        "--user",
-        "P01",
-        "--day",
-        DAY,
-        "--speed",
-        "100",
-        "--timeout-s",
-        "4",
-        "--prepare-s",
-        "1.5",
-        "--format",
-        "json",
-    ]));
-    let v: serde_json::Value = serde_json::from_str(&json).expect(&json);
+    let v = motion_test_json(d, &[]);
     assert_eq!(v["user"], "P01");
     assert_eq!(v["date"], DAY);
     assert_eq!(v["timeout_ms"], 4000.0);
@@ -159,24 +161,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
 
     // sleeves turned half way round the forearm put the extensors' electrodes over the flexors
     // (and back): the day's models, trained before, fail
-    let shifted = ok(bin(d).args([
-        "motion-test",
-        "--user",
-        "P01",
-        "--day",
-        DAY,
-        "--speed",
-        "100",
-        "--timeout-s",
-        "4",
-        "--prepare-s",
-        "1.5",
-        "--shift-around-mm",
-        "120",
-        "--format",
-        "json",
-    ]));
-    let s: serde_json::Value = serde_json::from_str(&shifted).expect(&shifted);
+    let s = motion_test_json(d, &["--shift-around-mm", "120"]);
     let mean = |v: &serde_json::Value| v["totals"]["mean_realtime_accuracy"].as_f64().unwrap();
     assert!(
         mean(&s) < 0.5 && mean(&s) < mean(&v) - 0.3,

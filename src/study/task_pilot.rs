@@ -1036,7 +1036,8 @@ mod tests {
     }
 
     /// A pilot of `task` on `sim`, and the index of the cup's grasp in its plan.
-    fn cup_pilot(task: &Task, sim: &SimRobot) -> (TaskPilot, usize) {
+    /// A pilot of `task` and the index of its plan's grasp of `object`.
+    fn grasp_pilot(task: &Task, sim: &SimRobot, object: ObjectId) -> (TaskPilot, usize) {
         use crate::signal::sim::SimControl;
         use crate::study::pilot::PilotConfig;
 
@@ -1045,16 +1046,13 @@ mod tests {
         let grasp = tp
             .plan
             .iter()
-            .position(|g| {
-                matches!(
-                    g,
-                    Subgoal::Grasp {
-                        object: Some(ObjectId::Cup)
-                    }
-                )
-            })
-            .expect("the task grasps the cup");
+            .position(|g| matches!(g, Subgoal::Grasp { object: Some(o) } if *o == object))
+            .expect("the task grasps the object");
         (tp, grasp)
+    }
+
+    fn cup_pilot(task: &Task, sim: &SimRobot) -> (TaskPilot, usize) {
+        grasp_pilot(task, sim, ObjectId::Cup)
     }
 
     #[test]
@@ -1236,25 +1234,9 @@ mod tests {
 
     #[test]
     fn the_wrong_object_in_the_fingers_is_a_missed_grasp() {
-        use crate::signal::sim::SimControl;
-        use crate::study::pilot::PilotConfig;
-
         let mut task = Task::new(TaskId::LidOnCup, 1);
         let sim = task.start().expect("robot");
-        let pilot = ScriptedPilot::new(SimControl::detached(), PilotConfig::default());
-        let mut tp = TaskPilot::new(pilot, &task, &sim);
-        let grasp = tp
-            .plan
-            .iter()
-            .position(|g| {
-                matches!(
-                    g,
-                    Subgoal::Grasp {
-                        object: Some(ObjectId::Lid)
-                    }
-                )
-            })
-            .expect("the task grasps the lid");
+        let (mut tp, grasp) = grasp_pilot(&task, &sim, ObjectId::Lid);
         // the cup in the gripper at the lid's grasp
         task.setup.held = Some(ObjectId::Cup);
         let holding_cup = task.start().expect("robot");
