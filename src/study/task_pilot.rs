@@ -782,10 +782,10 @@ impl TaskPilot {
         }
     }
 
-    /// Fresh starts left in this trial, and not while the robot follows a room path (that
-    /// plan's room runs would no longer match).
+    /// Fresh starts left in this trial (its callers already keep out of room-path plans, whose
+    /// room runs a fresh plan would no longer match).
     fn may_start_over(&self) -> bool {
-        self.regrasps < MAX_REGRASPS && self.room_runs.is_empty()
+        self.regrasps < MAX_REGRASPS
     }
 
     /// A fresh plan of the task from the scene as it is now (at most [`MAX_REGRASPS`] a trial).
