@@ -1,34 +1,121 @@
 //! 3×3 convolutions with padding 1 on the 8×16 grid, channel-major activations `[C, B·H·W]`
 //! (row `c`, column `b·128 + y·16 + x`).
 //!
-//! Two implementations behind one interface: the direct AVX-512 kernels (`conv_direct`,
-//! `conv_wgrad`) where the CPU has AVX-512F, else im2col + the `gemm` crate. [`Weights`] holds
-//! the weights prepared for whichever runs here.
+//! Three implementations behind one interface: where the CPU has AVX-512F, Winograd's
+//! F(2×2, 3×3) (`conv_winograd`) for the forward and input-gradient passes of the wide
+//! convolutions and the direct kernels (`conv_direct`, `conv_wgrad`) for the rest; elsewhere
+//! im2col + the `gemm` crate. [`Weights`] holds the weights prepared for whichever runs here.
 
 use super::gemm_f32::{Mat, matmul};
 use super::simd;
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
 #[cfg(target_arch = "x86_64")]
-use super::{conv_direct, conv_direct::Packed, conv_wgrad};
+use super::{
+    conv_direct,
+    conv_direct::Packed,
+    conv_wgrad,
+    conv_winograd::{self, WinoPacked, WinoScratch},
+};
 
-/// Buffers of the convolutions: the direct kernels' input tile, or the fallback's im2col.
+/// Buffers of the convolutions: the direct kernels' input tile, Winograd's transformed tiles,
+/// or the fallback's im2col.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
     halo: Vec<f32>,
+    #[cfg(target_arch = "x86_64")]
+    wino: WinoScratch,
     col: Vec<f32>,
 }
 
-/// The weights of one convolution (`c_in → c_out`), prepared for the implementation in use.
+/// Input channels from which Winograd's F(2×2, 3×3) replaces the direct kernel: conv2 and its
+/// input gradient (128 channels) take it, conv1 (one input channel, whose transforms would
+/// cost more than the multiplies they save) keeps the direct kernel.
+const WINOGRAD_MIN_C_IN: usize = 16;
+
+/// An implementation of the convolutions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kernel {
+    /// Direct AVX-512 kernels (`conv_direct`, `conv_wgrad`).
+    Direct,
+    /// Winograd F(2×2, 3×3) for the forward and input-gradient passes (`conv_winograd`), the
+    /// direct weight-gradient kernel.
+    Winograd,
+    /// im2col + the `gemm` crate: any CPU.
+    Gemm,
+}
+
+impl Kernel {
+    /// Whether this CPU runs the kernel.
+    pub fn available(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Direct => conv_direct::available(),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Winograd => conv_winograd::available(),
+            #[cfg(not(target_arch = "x86_64"))]
+            Kernel::Direct | Kernel::Winograd => false,
+            Kernel::Gemm => true,
+        }
+    }
+
+    /// The fastest kernel here for a convolution with `c_in` input channels.
+    fn best_for(c_in: usize) -> Kernel {
+        if c_in >= WINOGRAD_MIN_C_IN && Kernel::Winograd.available() {
+            Kernel::Winograd
+        } else if Kernel::Direct.available() {
+            Kernel::Direct
+        } else {
+            Kernel::Gemm
+        }
+    }
+}
+
+/// The weights of one convolution (`c_in → c_out`), prepared for the implementation in use:
+/// the fastest for the shape unless pinned to one.
 #[derive(Clone, Debug)]
-pub(crate) enum Weights {
+pub(crate) struct Weights {
+    prepared: Prepared,
+    pinned: Option<Kernel>,
+}
+
+#[derive(Clone, Debug)]
+enum Prepared {
     #[cfg(target_arch = "x86_64")]
     Direct(Packed),
+    #[cfg(target_arch = "x86_64")]
+    Winograd(WinoPacked),
     /// Row-major `[c_out, c_in·9]` for the im2col GEMM.
     Gemm {
         w: Vec<f32>,
         c_out: usize,
         c_in: usize,
     },
+}
+
+impl Prepared {
+    fn empty(kernel: Kernel) -> Prepared {
+        match kernel {
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Direct => Prepared::Direct(Packed::default()),
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Winograd => Prepared::Winograd(WinoPacked::default()),
+            _ => Prepared::Gemm {
+                w: Vec::new(),
+                c_out: 0,
+                c_in: 0,
+            },
+        }
+    }
+
+    fn kernel(&self) -> Kernel {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Prepared::Direct(_) => Kernel::Direct,
+            #[cfg(target_arch = "x86_64")]
+            Prepared::Winograd(_) => Kernel::Winograd,
+            Prepared::Gemm { .. } => Kernel::Gemm,
+        }
+    }
 }
 
 impl Weights {
@@ -39,34 +126,60 @@ impl Weights {
         ws
     }
 
-    /// Prepared for nothing yet (no allocation).
+    /// Prepared for nothing yet (no allocation); the kernel is chosen by the shape.
     pub fn empty() -> Weights {
-        #[cfg(target_arch = "x86_64")]
-        if conv_direct::available() {
-            return Weights::Direct(Packed::default());
+        Weights {
+            prepared: Prepared::empty(Kernel::best_for(0)),
+            pinned: None,
         }
-        Weights::Gemm {
-            w: Vec::new(),
-            c_out: 0,
-            c_in: 0,
+    }
+
+    /// Always prepared for `kernel` (which this CPU must run), whatever the shape: for tests
+    /// of each implementation.
+    #[cfg(test)]
+    pub fn pinned(kernel: Kernel) -> Weights {
+        assert!(kernel.available(), "{kernel:?} does not run here");
+        Weights {
+            prepared: Prepared::empty(kernel),
+            pinned: Some(kernel),
         }
+    }
+
+    /// The implementation these weights are prepared for.
+    #[cfg(test)]
+    pub fn kernel(&self) -> Kernel {
+        self.prepared.kernel()
     }
 
     /// `(c_out, c_in)` of the convolution these weights compute.
     pub fn shape(&self) -> (usize, usize) {
-        match self {
+        match &self.prepared {
             #[cfg(target_arch = "x86_64")]
-            Weights::Direct(p) => p.shape(),
-            Weights::Gemm { c_out, c_in, .. } => (*c_out, *c_in),
+            Prepared::Direct(p) => p.shape(),
+            #[cfg(target_arch = "x86_64")]
+            Prepared::Winograd(p) => p.shape(),
+            Prepared::Gemm { c_out, c_in, .. } => (*c_out, *c_in),
         }
+    }
+
+    /// Switches to the kernel for a convolution of `conv_c_in` input channels (keeping the
+    /// allocation when it is already the one).
+    fn choose(&mut self, conv_c_in: usize) -> &mut Prepared {
+        let kernel = self.pinned.unwrap_or(Kernel::best_for(conv_c_in));
+        if self.prepared.kernel() != kernel {
+            self.prepared = Prepared::empty(kernel);
+        }
+        &mut self.prepared
     }
 
     /// Re-prepares for the forward convolution, reusing the allocation.
     pub fn set_forward(&mut self, w: &[f32], c_out: usize, c_in: usize) {
-        match self {
+        match self.choose(c_in) {
             #[cfg(target_arch = "x86_64")]
-            Weights::Direct(p) => p.forward(w, c_out, c_in),
-            Weights::Gemm {
+            Prepared::Direct(p) => p.forward(w, c_out, c_in),
+            #[cfg(target_arch = "x86_64")]
+            Prepared::Winograd(p) => p.forward(w, c_out, c_in),
+            Prepared::Gemm {
                 w: dst,
                 c_out: o,
                 c_in: i,
@@ -81,10 +194,12 @@ impl Weights {
     /// Re-prepares for the input-gradient convolution of the same weights (`c_out → c_in`,
     /// kernel flipped), reusing the allocation.
     pub fn set_input_grad(&mut self, w: &[f32], c_out: usize, c_in: usize) {
-        match self {
+        match self.choose(c_out) {
             #[cfg(target_arch = "x86_64")]
-            Weights::Direct(p) => p.input_grad(w, c_out, c_in),
-            Weights::Gemm {
+            Prepared::Direct(p) => p.input_grad(w, c_out, c_in),
+            #[cfg(target_arch = "x86_64")]
+            Prepared::Winograd(p) => p.input_grad(w, c_out, c_in),
+            Prepared::Gemm {
                 w: dst,
                 c_out: o,
                 c_in: i,
@@ -106,10 +221,12 @@ pub(crate) fn forward(
     out: &mut [f32],
     s: &mut Scratch,
 ) {
-    match w {
+    match &w.prepared {
         #[cfg(target_arch = "x86_64")]
-        Weights::Direct(p) => conv_direct::conv3x3(p, bias, x, windows, out, &mut s.halo),
-        Weights::Gemm { w, c_out, c_in } => {
+        Prepared::Direct(p) => conv_direct::conv3x3(p, bias, x, windows, out, &mut s.halo),
+        #[cfg(target_arch = "x86_64")]
+        Prepared::Winograd(p) => conv_winograd::conv3x3(p, bias, x, windows, out, &mut s.wino),
+        Prepared::Gemm { w, c_out, c_in } => {
             let n = windows * INPUT_LEN;
             s.col.resize(c_in * 9 * n, 0.0);
             im2col(x, *c_in, n, &mut s.col);
@@ -143,10 +260,12 @@ pub(crate) fn backward_params(
 ) {
     let n = windows * INPUT_LEN;
     let (c_out, c_in) = w.shape();
-    match w {
+    match &w.prepared {
         #[cfg(target_arch = "x86_64")]
-        Weights::Direct(_) => conv_wgrad::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.halo),
-        Weights::Gemm { .. } => {
+        Prepared::Direct(_) | Prepared::Winograd(_) => {
+            conv_wgrad::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.halo)
+        }
+        Prepared::Gemm { .. } => {
             let k = c_in * 9;
             s.col.resize(k * n, 0.0);
             im2col(x, c_in, n, &mut s.col);

@@ -16,11 +16,12 @@
 //! The general frameworks are far too slow for this small model on a 2-core CPU: measured here,
 //! candle 0.11 trains at 131 samples/s and burn 0.22 at 318 samples/s, against ≈1,100 for
 //! PyTorch. This module does only what the model needs. conv2 is ≈90 % of the ≈126 MFLOP of a
-//! training sample; its forward pass, input gradient and weight gradient (and conv1's) are
-//! direct AVX-512 kernels on the channel-major activations (`conv_direct`, `conv_wgrad`: a
-//! grid row is one 16-lane vector, a 3×3 tap a masked load), with no im2col matrix: in the
-//! earlier im2col + GEMM version, writing that 19 MB matrix (per core, per layer pass) and
-//! the GEMM's packing of it took ≈28 % of a step. On CPUs without
+//! training sample; its forward pass and input gradient run Winograd's F(2×2, 3×3)
+//! (`conv_winograd`: 2.25× fewer multiply-adds, one window's transformed tiles kept in L2),
+//! its weight gradient and conv1 direct AVX-512 kernels on the channel-major activations
+//! (`conv_direct`, `conv_wgrad`: a grid row is one 16-lane vector, a 3×3 tap a masked load),
+//! with no im2col matrix: in the earlier im2col + GEMM version, writing that 19 MB matrix (per
+//! core, per layer pass) and the GEMM's packing of it took ≈28 % of a step. On CPUs without
 //! AVX-512F the same interface runs im2col + the `gemm` crate (`conv.rs`). fc1 and fc2 of a
 //! batch are GEMMs (`gemm_f32.rs`, the one safe wrapper of the `gemm` crate); fc1 of a single
 //! window skips its zero inputs using cached transposed weights. BatchNorm and ReLU are fused
@@ -41,6 +42,8 @@ mod conv;
 mod conv_direct;
 #[cfg(target_arch = "x86_64")]
 mod conv_wgrad;
+#[cfg(target_arch = "x86_64")]
+mod conv_winograd;
 mod error;
 mod forward;
 mod gemm_f32;

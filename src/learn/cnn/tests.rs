@@ -171,19 +171,43 @@ fn to_channel_major(v: &[f64], c: usize, b: usize) -> Vec<f32> {
 
 // ---------- per-layer checks ----------
 
-/// Both convolution implementations: the one this CPU selects, and im2col + GEMM.
-fn conv_implementations() -> [conv::Weights; 2] {
-    let gemm = conv::Weights::Gemm {
-        w: Vec::new(),
-        c_out: 0,
-        c_in: 0,
-    };
-    [conv::Weights::empty(), gemm]
+/// Every convolution implementation this CPU runs, each pinned (whatever the shape), and the
+/// one it selects by shape.
+fn conv_implementations() -> Vec<conv::Weights> {
+    let pinned = [
+        conv::Kernel::Direct,
+        conv::Kernel::Winograd,
+        conv::Kernel::Gemm,
+    ];
+    std::iter::once(conv::Weights::empty())
+        .chain(
+            pinned
+                .into_iter()
+                .filter(|k| k.available())
+                .map(conv::Weights::pinned),
+        )
+        .collect()
+}
+
+#[test]
+fn the_wide_convolution_is_winograd_and_the_narrow_one_direct_where_avx512_runs() {
+    let (c, w1, w2) = (32, vec![0.1f32; 32 * 9], vec![0.1f32; 32 * 32 * 9]);
+    let conv1 = conv::Weights::forward(&w1, c, 1);
+    let conv2 = conv::Weights::forward(&w2, c, c);
+    let mut dx2 = conv::Weights::empty();
+    dx2.set_input_grad(&w2, c, c);
+    if conv::Kernel::Winograd.available() {
+        assert_eq!(conv1.kernel(), conv::Kernel::Direct);
+        assert_eq!(conv2.kernel(), conv::Kernel::Winograd);
+        assert_eq!(dx2.kernel(), conv::Kernel::Winograd);
+    } else if !conv::Kernel::Direct.available() {
+        assert_eq!(conv2.kernel(), conv::Kernel::Gemm);
+    }
 }
 
 #[test]
 fn conv_forward_and_gradients_match_reference() {
-    // 3 output channels and 2 input channels: partial tiles of the direct kernels.
+    // 3 output channels and 2 input channels: partial tiles of every kernel.
     for (fwd, mut wt) in conv_implementations()
         .into_iter()
         .zip(conv_implementations())
@@ -196,7 +220,7 @@ fn conv_forward_and_gradients_match_reference() {
 fn conv_kernels_match_reference_over_several_input_channel_passes() {
     // 40 input channels: more than one pass of the direct kernels' 32-channel blocks (their
     // accumulate path); 7 output channels: a partial tile of the forward
-    // kernel's 4 and of the weight gradient's 2.
+    // kernel's 4, of Winograd's 8 and of the weight gradient's 2.
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let (b, ci, co) = (2, 40, 7);
     let n = b * INPUT_LEN;

@@ -1,0 +1,282 @@
+//! 3×3 convolutions (padding 1) on the 8×16 grid by Winograd's minimal filtering F(2×2, 3×3)
+//! (Lavin & Gray, "Fast algorithms for convolutional neural networks", CVPR 2016).
+//!
+//! Why: conv2 (128 → 128 channels) is ≈90 % of the model's arithmetic. F(2×2, 3×3) computes
+//! each 2×2 block of outputs from a 4×4 block of inputs with 16 multiplies per input channel
+//! instead of 36, so the convolution becomes 16 independent matrix products (one per point of
+//! the transformed tile) with 2.25× fewer multiply-adds than the direct kernel, at the price of
+//! cheap additions before and after. The 8×16 grid is exactly 4×8 = 32 output tiles, two
+//! 16-lane vectors, so a window's transformed input `[16][c_in][32]` (256 KB at 128 channels)
+//! stays in L2 while every output-channel block streams past it.
+//!
+//! The transforms (PyTorch's cross-correlation, `d` a 4×4 input tile, `g` a 3×3 kernel):
+//! `V = Bᵀ d B`, `U = G g Gᵀ`, `Y = Aᵀ (U ⊙ V) A` with
+//! `Bᵀ = [1 0 −1 0; 0 1 1 0; 0 −1 1 0; 0 1 0 −1]`, `G = [1 0 0; ½ ½ ½; ½ −½ ½; 0 0 1]`,
+//! `Aᵀ = [1 1 1 0; 0 1 −1 −1]`. Rounding differs from the direct sum by a few f32 ulps of the
+//! inputs' magnitude (F(2×2, 3×3) is the numerically benign member of the family); the layer
+//! tests compare it with an f64 reference.
+
+use std::arch::x86_64::*;
+
+use super::{IN_COLS, IN_ROWS, INPUT_LEN};
+
+/// Output channels per microkernel tile (broadcast weights; 8 × 2 vectors = 16 accumulators).
+const MR: usize = 8;
+/// Output tiles per window: 4 rows × 8 columns of 2×2 blocks.
+const TILES: usize = (IN_ROWS / 2) * (IN_COLS / 2);
+/// Points of a transformed 4×4 tile.
+const XI: usize = 16;
+/// The input grid with its zero border: 10 × 18.
+const PAD_ROWS: usize = IN_ROWS + 2;
+const PAD_COLS: usize = IN_COLS + 2;
+
+/// Whether this CPU runs the kernels of this module.
+pub(crate) fn available() -> bool {
+    is_x86_feature_detected!("avx512f")
+}
+
+/// Transformed weights `U = G g Gᵀ` laid out `[16][c_out/MR (rounded up)][c_in][MR]`, output
+/// channels beyond `c_out` zero.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WinoPacked {
+    data: Vec<f32>,
+    c_out: usize,
+    c_in: usize,
+}
+
+impl WinoPacked {
+    /// Transforms and packs weights given as `w(co, ci, tap)` (`tap = ky·3 + kx`) for a
+    /// `c_in → c_out` convolution, reusing the allocation.
+    pub fn pack(&mut self, c_out: usize, c_in: usize, w: impl Fn(usize, usize, usize) -> f32) {
+        let blocks = c_out.div_ceil(MR);
+        self.data.clear();
+        self.data.resize(XI * blocks * c_in * MR, 0.0);
+        for co in 0..c_out {
+            for ci in 0..c_in {
+                let g: [f64; 9] = std::array::from_fn(|t| w(co, ci, t) as f64);
+                let u = transform_kernel(&g);
+                for (xi, &v) in u.iter().enumerate() {
+                    let at = ((xi * blocks + co / MR) * c_in + ci) * MR + co % MR;
+                    self.data[at] = v as f32;
+                }
+            }
+        }
+        self.c_out = c_out;
+        self.c_in = c_in;
+    }
+
+    /// The forward weights of a PyTorch `[c_out, c_in, 3, 3]` tensor.
+    pub fn forward(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
+        self.pack(c_out, c_in, |co, ci, t| w[(co * c_in + ci) * 9 + t]);
+    }
+
+    /// The weights of the input-gradient convolution (`c_out → c_in`, kernel flipped).
+    pub fn input_grad(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
+        self.pack(c_in, c_out, |ci, co, t| w[(co * c_in + ci) * 9 + 8 - t]);
+    }
+
+    /// `(c_out, c_in)` of the convolution these weights compute.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.c_out, self.c_in)
+    }
+}
+
+/// `G g Gᵀ` of one 3×3 kernel (row-major), in f64 so the packed weights are rounded once.
+fn transform_kernel(g: &[f64; 9]) -> [f64; XI] {
+    const G: [[f64; 3]; 4] = [
+        [1.0, 0.0, 0.0],
+        [0.5, 0.5, 0.5],
+        [0.5, -0.5, 0.5],
+        [0.0, 0.0, 1.0],
+    ];
+    let mut gg = [[0.0; 3]; 4]; // G g
+    for (i, row) in gg.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..3).map(|k| G[i][k] * g[k * 3 + j]).sum();
+        }
+    }
+    std::array::from_fn(|xi| {
+        let (i, j) = (xi / 4, xi % 4);
+        (0..3).map(|k| gg[i][k] * G[j][k]).sum()
+    })
+}
+
+/// Buffers of one call: a window's transformed input and one block's products.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WinoScratch {
+    v: Vec<f32>,
+    m: Vec<f32>,
+}
+
+/// `out[co, :] = bias[co] (or 0) + conv(x)[co, :]` for `windows` windows, channel-major
+/// `[c, n]` with `n = windows·INPUT_LEN`.
+///
+/// # Panics
+/// If this CPU lacks AVX-512F or a slice is shorter than its shape.
+pub(crate) fn conv3x3(
+    w: &WinoPacked,
+    bias: Option<&[f32]>,
+    x: &[f32],
+    windows: usize,
+    out: &mut [f32],
+    s: &mut WinoScratch,
+) {
+    let n = windows * INPUT_LEN;
+    assert!(available(), "Winograd conv3x3 needs AVX-512F");
+    assert!(x.len() >= w.c_in * n && out.len() >= w.c_out * n);
+    assert!(bias.is_none_or(|b| b.len() >= w.c_out));
+    assert_eq!(w.data.len(), XI * w.c_out.div_ceil(MR) * w.c_in * MR);
+    s.v.resize(XI * w.c_in * TILES, 0.0);
+    s.m.resize(XI * MR * TILES, 0.0);
+    // SAFETY: AVX-512F is present (asserted); the extents above bound every access.
+    unsafe { conv3x3_avx512(w, bias, x, windows, out, s) }
+}
+
+#[target_feature(enable = "avx512f")]
+unsafe fn conv3x3_avx512(
+    w: &WinoPacked,
+    bias: Option<&[f32]>,
+    x: &[f32],
+    windows: usize,
+    out: &mut [f32],
+    s: &mut WinoScratch,
+) {
+    let n = windows * INPUT_LEN;
+    let (c_in, c_out) = (w.c_in, w.c_out);
+    let blocks = c_out.div_ceil(MR);
+    for win in 0..windows {
+        for ci in 0..c_in {
+            let src = &x[ci * n + win * INPUT_LEN..][..INPUT_LEN];
+            transform_input(src, ci, c_in, &mut s.v);
+        }
+        for blk in 0..blocks {
+            for xi in 0..XI {
+                let a = &w.data[(xi * blocks + blk) * c_in * MR..][..c_in * MR];
+                let b = &s.v[xi * c_in * TILES..][..c_in * TILES];
+                let m = &mut s.m[xi * MR * TILES..][..MR * TILES];
+                // SAFETY: the slices hold exactly the panel, the transformed input and the
+                // product block the kernel reads and writes.
+                unsafe { products(a, b, c_in, m) };
+            }
+            let rows = MR.min(c_out - blk * MR);
+            for r in 0..rows {
+                let co = blk * MR + r;
+                let dst = &mut out[co * n + win * INPUT_LEN..][..INPUT_LEN];
+                transform_output(&s.m, r, bias.map_or(0.0, |b| b[co]), dst);
+            }
+        }
+    }
+}
+
+/// `m[r][t] = Σ_ci a[ci][r] · b[ci][t]` for one tile point: `MR` output channels × the
+/// window's 32 tiles (two vectors).
+#[target_feature(enable = "avx512f")]
+unsafe fn products(a: &[f32], b: &[f32], c_in: usize, m: &mut [f32]) {
+    debug_assert!(a.len() >= c_in * MR && b.len() >= c_in * TILES && m.len() >= MR * TILES);
+    let mut acc = [[_mm512_setzero_ps(); 2]; MR];
+    let (ap, bp) = (a.as_ptr(), b.as_ptr());
+    for ci in 0..c_in {
+        // SAFETY (all raw accesses): within the extents asserted above.
+        let (b0, b1) = unsafe {
+            (
+                _mm512_loadu_ps(bp.add(ci * TILES)),
+                _mm512_loadu_ps(bp.add(ci * TILES + 16)),
+            )
+        };
+        for (r, acc_r) in acc.iter_mut().enumerate() {
+            let av = unsafe { _mm512_set1_ps(*ap.add(ci * MR + r)) };
+            acc_r[0] = _mm512_fmadd_ps(av, b0, acc_r[0]);
+            acc_r[1] = _mm512_fmadd_ps(av, b1, acc_r[1]);
+        }
+    }
+    for (r, acc_r) in acc.iter().enumerate() {
+        unsafe {
+            _mm512_storeu_ps(m.as_mut_ptr().add(r * TILES), acc_r[0]);
+            _mm512_storeu_ps(m.as_mut_ptr().add(r * TILES + 16), acc_r[1]);
+        }
+    }
+}
+
+/// `V = Bᵀ d B` of every 4×4 input tile of one channel's window (`src`, row-major 8×16) into
+/// `v[xi][ci][t]`, tile `t = ty·8 + tx` reading padded rows `2ty..2ty+4`, columns `2tx..2tx+4`.
+#[inline(always)]
+fn transform_input(src: &[f32], ci: usize, c_in: usize, v: &mut [f32]) {
+    let mut p = [[0.0f32; PAD_COLS]; PAD_ROWS];
+    for (y, row) in src.chunks_exact(IN_COLS).enumerate() {
+        p[y + 1][1..=IN_COLS].copy_from_slice(row);
+    }
+    for ty in 0..IN_ROWS / 2 {
+        let d = |k: usize| &p[2 * ty + k];
+        // Bᵀ d: combinations of the tile's four rows.
+        let rows: [[f32; PAD_COLS]; 4] = [
+            std::array::from_fn(|c| d(0)[c] - d(2)[c]),
+            std::array::from_fn(|c| d(1)[c] + d(2)[c]),
+            std::array::from_fn(|c| d(2)[c] - d(1)[c]),
+            std::array::from_fn(|c| d(1)[c] - d(3)[c]),
+        ];
+        for (i, t) in rows.iter().enumerate() {
+            // (Bᵀ d) B: the same combinations of each tile's four columns.
+            let cols: [[f32; IN_COLS / 2]; 4] = [
+                std::array::from_fn(|tx| t[2 * tx] - t[2 * tx + 2]),
+                std::array::from_fn(|tx| t[2 * tx + 1] + t[2 * tx + 2]),
+                std::array::from_fn(|tx| t[2 * tx + 2] - t[2 * tx + 1]),
+                std::array::from_fn(|tx| t[2 * tx + 1] - t[2 * tx + 3]),
+            ];
+            for (j, c) in cols.iter().enumerate() {
+                let at = ((i * 4 + j) * c_in + ci) * TILES + ty * (IN_COLS / 2);
+                v[at..at + IN_COLS / 2].copy_from_slice(c);
+            }
+        }
+    }
+}
+
+/// `Y = Aᵀ M A` of output channel `r` of a block's products `m[xi][r][t]`, plus `bias`, into
+/// the channel's window `dst` (row-major 8×16).
+#[inline(always)]
+fn transform_output(m: &[f32], r: usize, bias: f32, dst: &mut [f32]) {
+    let at = |xi: usize| -> &[f32; TILES] {
+        m[(xi * MR + r) * TILES..][..TILES]
+            .try_into()
+            .expect("a block row holds TILES products")
+    };
+    // Aᵀ M: two combinations of the four rows of each tile.
+    let s: [[[f32; TILES]; 4]; 2] = [
+        std::array::from_fn(|j| std::array::from_fn(|t| at(j)[t] + at(4 + j)[t] + at(8 + j)[t])),
+        std::array::from_fn(|j| {
+            std::array::from_fn(|t| at(4 + j)[t] - at(8 + j)[t] - at(12 + j)[t])
+        }),
+    ];
+    for (a, sa) in s.iter().enumerate() {
+        // (Aᵀ M) A: the same combinations of the four columns.
+        let y0: [f32; TILES] = std::array::from_fn(|t| sa[0][t] + sa[1][t] + sa[2][t] + bias);
+        let y1: [f32; TILES] = std::array::from_fn(|t| sa[1][t] - sa[2][t] - sa[3][t] + bias);
+        for ty in 0..IN_ROWS / 2 {
+            let row = &mut dst[(2 * ty + a) * IN_COLS..][..IN_COLS];
+            for tx in 0..IN_COLS / 2 {
+                row[2 * tx] = y0[ty * (IN_COLS / 2) + tx];
+                row[2 * tx + 1] = y1[ty * (IN_COLS / 2) + tx];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_kernel_transform_matches_its_definition_on_a_known_kernel() {
+        // g = [[1,2,3],[4,5,6],[7,8,9]]: G g Gᵀ worked by hand. Row 1 of G g is
+        // ½(r0 + r1 + r2) = [6, 7.5, 9]; its product with Gᵀ's column 1 is ½(6 + 7.5 + 9).
+        let g = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+        let u = transform_kernel(&g);
+        assert_eq!(u[0], 1.0); // g[0][0]
+        assert_eq!(u[3], 3.0); // g[0][2]
+        assert_eq!(u[12], 7.0); // g[2][0]
+        assert_eq!(u[15], 9.0); // g[2][2]
+        assert_eq!(u[5], 0.5 * (6.0 + 7.5 + 9.0));
+        assert_eq!(u[1], 0.5 * (1.0 + 2.0 + 3.0)); // row 0 of g with Gᵀ's column 1
+    }
+}
