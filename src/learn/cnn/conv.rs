@@ -37,8 +37,8 @@ const WINOGRAD_MIN_C_IN: usize = 16;
 pub(crate) enum Kernel {
     /// Direct AVX-512 kernels (`conv_direct`, `conv_wgrad`).
     Direct,
-    /// Winograd F(2×2, 3×3) for the forward and input-gradient passes (`conv_winograd`), the
-    /// direct weight-gradient kernel.
+    /// Winograd F(2×2, 3×3) for the forward, input-gradient and weight-gradient passes
+    /// (`conv_winograd`).
     Winograd,
     /// im2col + the `gemm` crate: any CPU.
     Gemm,
@@ -262,8 +262,12 @@ pub(crate) fn backward_params(
     let (c_out, c_in) = w.shape();
     match &w.prepared {
         #[cfg(target_arch = "x86_64")]
-        Prepared::Direct(_) | Prepared::Winograd(_) => {
+        Prepared::Direct(_) => {
             conv_wgrad::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.halo)
+        }
+        #[cfg(target_arch = "x86_64")]
+        Prepared::Winograd(_) => {
+            conv_winograd::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.wino)
         }
         Prepared::Gemm { .. } => {
             let k = c_in * 9;

@@ -220,9 +220,15 @@ fn conv_forward_and_gradients_match_reference() {
 fn conv_kernels_match_reference_over_several_input_channel_passes() {
     // 40 input channels: more than one pass of the direct kernels' 32-channel blocks (their
     // accumulate path); 7 output channels: a partial tile of the forward
-    // kernel's 4, of Winograd's 8 and of the weight gradient's 2.
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-    let (b, ci, co) = (2, 40, 7);
+    // kernel's 4, of Winograd's 8 and of the weight gradient's 2. Then 6 windows: Winograd's
+    // weight gradient in a whole block of 4 windows and a short one, 20 input channels (a
+    // partial block of 8), 9 output channels.
+    check_conv_kernels(5, 2, 40, 7);
+    check_conv_kernels(6, 6, 20, 9);
+}
+
+fn check_conv_kernels(seed: u64, b: usize, ci: usize, co: usize) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = b * INPUT_LEN;
     let x = rand_vec(&mut rng, b * ci * INPUT_LEN, 1.0);
     let w = rand_vec(&mut rng, co * ci * 9, 0.2);
