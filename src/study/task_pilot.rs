@@ -133,6 +133,11 @@ const UNFINISHED_AFTER_S: f64 = 2.0;
 const WAYPOINT_STOPS: u32 = 3;
 /// A lost object lying this close (horizontally) to the user's mouth fell on the participant.
 const ON_THE_USER_M: f64 = 0.4;
+/// No surface an object of the tasks stands on is lower than the bed (0.55 m): a task's object
+/// whose centre lies below this fell to the floor or onto the robot's base, where no plan
+/// reaches it (a replayed lid-on-cup trial knocked the cup onto the base, planned afresh to
+/// it, and was held there by the LiDAR monitor for 430 s: the cup was inside the footprint).
+const FALLEN_BELOW_M: f64 = crate::robot::home::BED_TOP_M - 0.1;
 /// Trying to close the fingers at a grasp for this long (s) without them closing
 /// [`GRASP_PROGRESS_M`] — something is between or against them — the user calls the grasp
 /// missed. Generous: a mode switch to the gripper and a misdecoded pulse or two fit in it.
@@ -718,6 +723,22 @@ impl TaskPilot {
         }
     }
 
+    /// A task's object fell down (not on the participant: that is [`Self::regrasp_if_lost`]'s
+    /// case): the participant gives up, as nobody here picks a cup up from the floor.
+    fn give_up_if_fallen(&mut self, sim: &SimRobot) {
+        let mouth = crate::robot::home::USER_MOUTH;
+        let fallen = self.task.objects().iter().copied().find(|&id| {
+            sim.held_object() != Some(id)
+                && sim.object_pose(id).is_some_and(|p| {
+                    let p = p.translation.vector;
+                    p.z < FALLEN_BELOW_M && (p.x - mouth[0]).hypot(p.y - mouth[1]) >= ON_THE_USER_M
+                })
+        });
+        if let Some(id) = fallen {
+            self.give_up(format!("the {} fell down", id.name()));
+        }
+    }
+
     /// The participant (and the researcher watching) end a trial that cannot be finished.
     fn give_up(&mut self, why: String) {
         if self.gave_up.is_none() {
@@ -857,6 +878,7 @@ impl TaskPilot {
             // the fingers wait with the user: no grasp is being tried
             self.grasp_stuck_since = None;
         } else {
+            self.give_up_if_fallen(sim);
             self.regrasp_if_lost(now_s, sim);
             self.start_over_if_unfinished(now_s, sim);
             self.redrive_if_out_of_reach(sim, monitor_stop);
@@ -1096,6 +1118,38 @@ mod tests {
         tp.regrasp_if_lost(0.0, &sim);
         assert_eq!(tp.gave_up(), Some("the cup fell on the participant"));
         assert_eq!(tp.progress().0, grasp + 2, "no fresh start");
+    }
+
+    #[test]
+    fn a_task_object_fallen_off_the_furniture_ends_the_trial() {
+        use crate::robot::home::Placement;
+
+        // on the table the cup is no reason to stop
+        let task = Task::new(TaskId::LidOnCup, 3);
+        let sim = task.start().expect("robot");
+        let (mut tp, _) = grasp_pilot(&task, &sim, ObjectId::Lid);
+        tp.give_up_if_fallen(&sim);
+        assert_eq!(tp.gave_up(), None);
+        // knocked off the table onto the floor beside it, as in a replayed trial: no plan
+        // reaches it, the participant gives up
+        let mut task = Task::new(TaskId::LidOnCup, 3);
+        let floor = Placement::on(2.85, 2.97, 0.0, 0.0);
+        task.setup.places.push((ObjectId::Cup, floor));
+        let sim = task.start().expect("robot");
+        let (mut tp, _) = grasp_pilot(&task, &sim, ObjectId::Lid);
+        tp.give_up_if_fallen(&sim);
+        assert_eq!(tp.gave_up(), Some("the cup fell down"));
+        // an object the task does not use may lie anywhere
+        let mut task = Task::new(TaskId::TurnOffLight, 3);
+        task.setup.places.push((ObjectId::Cup, floor));
+        let sim = task.start().expect("robot");
+        let pilot = ScriptedPilot::new(
+            crate::signal::sim::SimControl::detached(),
+            crate::study::pilot::PilotConfig::default(),
+        );
+        let mut tp = TaskPilot::new(pilot, &task, &sim);
+        tp.give_up_if_fallen(&sim);
+        assert_eq!(tp.gave_up(), None);
     }
 
     #[test]

@@ -9,6 +9,7 @@ pub mod plan;
 use serde::{Deserialize, Serialize};
 
 use super::RobotError;
+use super::home::ObjectId;
 use super::sim::{SimConfig, SimRobot};
 
 pub use plan::{
@@ -61,6 +62,22 @@ impl TaskId {
             TaskId::TurnOffLight => "turn-off-light",
             TaskId::AdjustCurtains => "adjust-curtains",
             TaskId::OpenDoor => "open-door",
+        }
+    }
+
+    /// The movable objects the task is done with (what its completion criterion looks at).
+    pub fn objects(self) -> &'static [ObjectId] {
+        match self {
+            TaskId::DrinkFromCup => &[ObjectId::Cup],
+            TaskId::LidOnCup => &[ObjectId::Lid, ObjectId::Cup],
+            TaskId::EnergyDrinkKitchen => &[ObjectId::EnergyDrink],
+            TaskId::BringTowel => &[ObjectId::LargeTowel],
+            TaskId::AquariumPhoto => &[ObjectId::Tablet],
+            TaskId::TowelWipeTable | TaskId::TowelWipeFace => &[ObjectId::SmallTowel],
+            TaskId::ScratchShoulder
+            | TaskId::TurnOffLight
+            | TaskId::AdjustCurtains
+            | TaskId::OpenDoor => &[],
         }
     }
 
