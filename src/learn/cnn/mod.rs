@@ -16,9 +16,9 @@
 //! The general frameworks are far too slow for this small model on a 2-core CPU: measured here,
 //! candle 0.11 trains at 131 samples/s and burn 0.22 at 318 samples/s, against ≈1,100 for
 //! PyTorch. This module does only what the model needs. conv2 is ≈90 % of the ≈126 MFLOP of a
-//! training sample; its forward pass and input gradient run Winograd's F(2×2, 3×3)
-//! (`conv_winograd`: 2.25× fewer multiply-adds, one window's transformed tiles kept in L2),
-//! its weight gradient and conv1 direct AVX-512 kernels on the channel-major activations
+//! training sample; its forward pass, input gradient and weight gradient run Winograd's
+//! F(2×2, 3×3) (`conv_winograd`: 2.25× fewer multiply-adds, the transformed tiles of one to
+//! four windows kept in L2), conv1 direct AVX-512 kernels on the channel-major activations
 //! (`conv_direct`, `conv_wgrad`: a grid row is one 16-lane vector, a 3×3 tap a masked load),
 //! with no im2col matrix: in the earlier im2col + GEMM version, writing that 19 MB matrix (per
 //! core, per layer pass) and the GEMM's packing of it took ≈28 % of a step. On CPUs without
