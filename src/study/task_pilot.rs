@@ -83,6 +83,19 @@ fn tolerance_for(subgoal: &Subgoal, dof: Dof) -> f64 {
     }
 }
 
+/// Within this distance (m) of a precise drive's pose, and at most [`SIDEWAYS_OK_M`] to its
+/// side, the user squares the base up to the pose's heading and creeps along it instead of
+/// turning towards the point: the bearing to a point 10 cm away swings with every centimetre,
+/// and beside the table each turn towards it swept the base's back into the LiDAR monitor's
+/// stop zone — a replayed day-1 cup trial (`study --days 1 --seed 7 --start 2026-12-10`)
+/// turned, backed, was stopped and turned again east of the table for 525 s until its limit.
+const SQUARE_UP_WITHIN_M: f64 = 0.25;
+/// What the arm's extension (perpendicular to the heading) takes up of a precise pose's
+/// sideways offset (m); a reach that then needs more than the arm's travel is re-driven.
+const SIDEWAYS_OK_M: f64 = 0.06;
+/// Heading error (rad) below which the user, squared up, drives along the heading.
+const SQUARED_UP_RAD: f64 = 0.05;
+
 /// Seconds with nothing outside tolerance before the pilot calls a subgoal done.
 const SETTLE_S: f64 = 0.5;
 
@@ -91,8 +104,20 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     let state = sim.state();
     let mut error = subgoal.error(sim);
     if let Subgoal::DriveTo(b) = subgoal {
-        let d = (b.x_m - state.base.x_m).hypot(b.y_m - state.base.y_m);
-        if d <= tolerance_for(subgoal, Dof::BaseLinear) {
+        let (dx, dy) = (b.x_m - state.base.x_m, b.y_m - state.base.y_m);
+        let d = dx.hypot(dy);
+        let (c, s) = (b.heading_rad.cos(), b.heading_rad.sin());
+        let (along, sideways) = (dx * c + dy * s, -dx * s + dy * c);
+        if b.is_precise() && d <= SQUARE_UP_WITHIN_M && sideways.abs() <= SIDEWAYS_OK_M {
+            // nearly there, and only a few centimetres to the side: square up to the pose's
+            // heading, then creep along it; the arm takes up what is left sideways
+            let turn = kinematics::wrap_pi(b.heading_rad - state.base.heading_rad);
+            error = [None; 8];
+            error[Dof::BaseAngular.index()] = Some(turn);
+            if turn.abs() <= SQUARED_UP_RAD {
+                error[Dof::BaseLinear.index()] = Some(along);
+            }
+        } else if d <= tolerance_for(subgoal, Dof::BaseLinear) {
             // there: only the final heading is left (the bearing to a point a few centimetres
             // away means nothing)
             error = [None; 8];
@@ -1118,6 +1143,41 @@ mod tests {
         tp.regrasp_if_lost(0.0, &sim);
         assert_eq!(tp.gave_up(), Some("the cup fell on the participant"));
         assert_eq!(tp.progress().0, grasp + 2, "no fresh start");
+    }
+
+    #[test]
+    fn near_a_precise_pose_the_user_squares_up_and_creeps_along_its_heading() {
+        use crate::robot::tasks::BaseTarget;
+
+        // the base at the origin facing +x; the pose 10 cm ahead along a heading 0.3 rad
+        // left, `side` metres to its left
+        let goals = |side: f64, heading_rad: f64| {
+            let sim = SimRobot::with_config(&SimConfig {
+                base: BasePose::new(0.0, 0.0, heading_rad),
+                ..SimConfig::default()
+            })
+            .expect("robot");
+            let h: f64 = 0.3;
+            let pose = BasePose::new(
+                0.1 * h.cos() - side * h.sin(),
+                0.1 * h.sin() + side * h.cos(),
+                h,
+            );
+            goals_for(&Subgoal::DriveTo(BaseTarget::precise(pose)), &sim)
+        };
+        let of = |g: &[AxisGoal], dof: Dof| g.iter().find(|g| g.axis == dof).map(|g| g.error);
+        // 3 cm to the side: turn to the pose's heading (not towards the point) first ...
+        let g = goals(0.03, 0.0);
+        assert!((of(&g, Dof::BaseAngular).expect("a turn") - 0.3).abs() < 1e-9);
+        assert_eq!(of(&g, Dof::BaseLinear), None, "no drive before squaring up");
+        // ... then drive along it the 10 cm; the arm takes up the 3 cm
+        let g = goals(0.03, 0.3);
+        assert!((of(&g, Dof::BaseLinear).expect("a drive") - 0.1).abs() < 1e-9);
+        // 10 cm to the side is more than the arm should take up: face the point as before
+        let g = goals(0.10, 0.0);
+        let bearing = (0.1 * 0.3f64.sin() + 0.1 * 0.3f64.cos())
+            .atan2(0.1 * 0.3f64.cos() - 0.1 * 0.3f64.sin());
+        assert!((of(&g, Dof::BaseAngular).expect("a turn") - bearing).abs() < 1e-9);
     }
 
     #[test]
