@@ -32,6 +32,28 @@ pub(crate) struct Scratch {
 /// cost more than the multiplies they save) keeps the direct kernel.
 const WINOGRAD_MIN_C_IN: usize = 16;
 
+/// Weights packed for one kernel implementation, from PyTorch's `[c_out, c_in, 3, 3]` layout:
+/// each implementation says how to pack `w(co, ci, tap)`; the forward and input-gradient
+/// weights are the same for all.
+pub(crate) trait PackWeights {
+    /// Packs weights given as `w(co, ci, tap)` (`tap = ky·3 + kx`) for a `c_in → c_out`
+    /// convolution, reusing the allocation.
+    fn pack(&mut self, c_out: usize, c_in: usize, w: impl Fn(usize, usize, usize) -> f32);
+
+    /// The forward weights of a PyTorch `[c_out, c_in, 3, 3]` tensor.
+    fn forward(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
+        self.pack(c_out, c_in, |co, ci, t| w[(co * c_in + ci) * 9 + t]);
+    }
+
+    /// The weights of the input-gradient convolution (`c_out → c_in`, kernel flipped):
+    /// `dx = conv(dy, w'[ci, co, t] = w[co, ci, 8 − t])`.
+    fn input_grad(&mut self, w: &[f32], c_out: usize, c_in: usize) {
+        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
+        self.pack(c_in, c_out, |ci, co, t| w[(co * c_in + ci) * 9 + 8 - t]);
+    }
+}
+
 /// An implementation of the convolutions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Kernel {

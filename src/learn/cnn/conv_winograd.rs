@@ -18,6 +18,7 @@
 
 use std::arch::x86_64::*;
 
+use super::conv::PackWeights;
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
 
 /// Output channels per microkernel tile (broadcast weights; 8 × 2 vectors = 16 accumulators).
@@ -45,9 +46,14 @@ pub(crate) struct WinoPacked {
 }
 
 impl WinoPacked {
-    /// Transforms and packs weights given as `w(co, ci, tap)` (`tap = ky·3 + kx`) for a
-    /// `c_in → c_out` convolution, reusing the allocation.
-    pub fn pack(&mut self, c_out: usize, c_in: usize, w: impl Fn(usize, usize, usize) -> f32) {
+    /// `(c_out, c_in)` of the convolution these weights compute.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.c_out, self.c_in)
+    }
+}
+
+impl PackWeights for WinoPacked {
+    fn pack(&mut self, c_out: usize, c_in: usize, w: impl Fn(usize, usize, usize) -> f32) {
         let blocks = c_out.div_ceil(MR);
         self.data.clear();
         self.data.resize(XI * blocks * c_in * MR, 0.0);
@@ -63,23 +69,6 @@ impl WinoPacked {
         }
         self.c_out = c_out;
         self.c_in = c_in;
-    }
-
-    /// The forward weights of a PyTorch `[c_out, c_in, 3, 3]` tensor.
-    pub fn forward(&mut self, w: &[f32], c_out: usize, c_in: usize) {
-        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
-        self.pack(c_out, c_in, |co, ci, t| w[(co * c_in + ci) * 9 + t]);
-    }
-
-    /// The weights of the input-gradient convolution (`c_out → c_in`, kernel flipped).
-    pub fn input_grad(&mut self, w: &[f32], c_out: usize, c_in: usize) {
-        assert_eq!(w.len(), c_out * c_in * 9, "conv weights");
-        self.pack(c_in, c_out, |ci, co, t| w[(co * c_in + ci) * 9 + 8 - t]);
-    }
-
-    /// `(c_out, c_in)` of the convolution these weights compute.
-    pub fn shape(&self) -> (usize, usize) {
-        (self.c_out, self.c_in)
     }
 }
 
