@@ -329,3 +329,17 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
     );
     assert!(!p.join("windows.csv.partial").exists());
 }
+
+#[test]
+fn a_benchmark_of_zero_runs_is_refused_naming_the_option() {
+    let dir = tempfile::tempdir().unwrap();
+    for (bench, option) in [
+        ("infer", "--iterations"),
+        ("train", "--windows"),
+        ("decoder", "--strides"),
+    ] {
+        let why = fails(bin(dir.path()).args(["bench", bench, option, "0"]));
+        assert!(why.contains(option), "{bench}: {why}");
+        assert!(why.contains("must be at least 1"), "{bench}: {why}");
+    }
+}

@@ -40,17 +40,26 @@ pub struct ModeswitchArgs {
 #[derive(Debug, Clone, Args)]
 pub struct DecoderArgs {
     /// Strides timed (40 ms of stream each).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = at_least_one)]
     pub strides: usize,
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
     pub format: OutputFormat,
+}
+
+/// A count of at least one: zero strides, windows or predictions time nothing.
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (zero times nothing)".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err("must be a whole number of at least 1".into()),
+    }
 }
 
 /// Options of `bench train`.
 #[derive(Debug, Clone, Args)]
 pub struct TrainArgs {
     /// Windows to train on (rounded up to whole batches of 64).
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = 4096, value_parser = at_least_one)]
     pub windows: usize,
     /// Cores the batch is split across (1 or 2).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(1..=2))]
@@ -66,7 +75,7 @@ pub struct TrainArgs {
 #[derive(Debug, Clone, Args)]
 pub struct InferArgs {
     /// Predictions timed.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, value_parser = at_least_one)]
     pub iterations: usize,
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
     pub format: OutputFormat,
