@@ -104,10 +104,11 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     let state = sim.state();
     let mut error = subgoal.error(sim);
     if let Subgoal::DriveTo(b) = subgoal {
-        let (dx, dy) = (b.x_m - state.base.x_m, b.y_m - state.base.y_m);
-        let d = dx.hypot(dy);
-        let (c, s) = (b.heading_rad.cos(), b.heading_rad.sin());
-        let (along, sideways) = (dx * c + dy * s, -dx * s + dy * c);
+        let d = (b.x_m - state.base.x_m).hypot(b.y_m - state.base.y_m);
+        // the base in the pose's frame: behind it by `along`, to its right by `sideways`
+        let here = kinematics::BasePose::new(b.x_m, b.y_m, b.heading_rad)
+            .to_base(nalgebra::Vector3::new(state.base.x_m, state.base.y_m, 0.0));
+        let (along, sideways) = (-here.x, -here.y);
         if b.is_precise() && d <= SQUARE_UP_WITHIN_M && sideways.abs() <= SIDEWAYS_OK_M {
             // nearly there, and only a few centimetres to the side: square up to the pose's
             // heading, then creep along it; the arm takes up what is left sideways
@@ -158,6 +159,13 @@ const UNFINISHED_AFTER_S: f64 = 2.0;
 const WAYPOINT_STOPS: u32 = 3;
 /// A lost object lying this close (horizontally) to the user's mouth fell on the participant.
 const ON_THE_USER_M: f64 = 0.4;
+/// Whether an object lying at `p` (world, m) lies on the participant: within
+/// [`ON_THE_USER_M`] of their mouth, horizontally.
+fn on_the_user(p: &nalgebra::Vector3<f64>) -> bool {
+    let mouth = crate::robot::home::USER_MOUTH;
+    (p.x - mouth[0]).hypot(p.y - mouth[1]) < ON_THE_USER_M
+}
+
 /// No surface an object of the tasks stands on is lower than the bed (0.55 m): a task's object
 /// whose centre lies below this fell to the floor or onto the robot's base, where no plan
 /// reaches it (a replayed lid-on-cup trial knocked the cup onto the base, planned afresh to
@@ -729,9 +737,8 @@ impl TaskPilot {
             .map(|p| p.translation.vector);
         tracing::debug!(lost = ?lost, at = self.done, lies_at = ?lies_at, base = ?sim.state().base,
             "object lost or grasp missed");
-        let mouth = crate::robot::home::USER_MOUTH;
         if let (Some(id), Some(p)) = (lost, lies_at)
-            && (p.x - mouth[0]).hypot(p.y - mouth[1]) < ON_THE_USER_M
+            && on_the_user(&p)
         {
             // a drink spilled on the participant: the researcher ends the trial
             self.give_up(format!("the {} fell on the participant", id.name()));
@@ -751,12 +758,11 @@ impl TaskPilot {
     /// A task's object fell down (not on the participant: that is [`Self::regrasp_if_lost`]'s
     /// case): the participant gives up, as nobody here picks a cup up from the floor.
     fn give_up_if_fallen(&mut self, sim: &SimRobot) {
-        let mouth = crate::robot::home::USER_MOUTH;
         let fallen = self.task.objects().iter().copied().find(|&id| {
             sim.held_object() != Some(id)
                 && sim.object_pose(id).is_some_and(|p| {
                     let p = p.translation.vector;
-                    p.z < FALLEN_BELOW_M && (p.x - mouth[0]).hypot(p.y - mouth[1]) >= ON_THE_USER_M
+                    p.z < FALLEN_BELOW_M && !on_the_user(&p)
                 })
         });
         if let Some(id) = fallen {
@@ -1082,7 +1088,6 @@ mod tests {
         assert!(redrive(&reach, 0.0, f64::INFINITY, &sim).is_none());
     }
 
-    /// A pilot of `task` on `sim`, and the index of the cup's grasp in its plan.
     /// A pilot of `task` and the index of its plan's grasp of `object`.
     fn grasp_pilot(task: &Task, sim: &SimRobot, object: ObjectId) -> (TaskPilot, usize) {
         use crate::signal::sim::SimControl;

@@ -31,10 +31,8 @@ const XI: usize = 16;
 const PAD_ROWS: usize = IN_ROWS + 2;
 const PAD_COLS: usize = IN_COLS + 2;
 
-/// Whether this CPU runs the kernels of this module.
-pub(crate) fn available() -> bool {
-    is_x86_feature_detected!("avx512f")
-}
+/// This module's kernels need what the direct ones do: AVX-512F.
+pub(crate) use super::conv_direct::available;
 
 /// Transformed weights `U = G g Gᵀ` laid out `[16][c_out/MR (rounded up)][c_in][MR]`, output
 /// channels beyond `c_out` zero.
