@@ -569,6 +569,22 @@ impl Screen for VocabularyScreen {
     }
 }
 
+/// A tile's title, the gesture's name shortened so that its peak (µV) and a space before the
+/// next tile always fit in `tile_w` columns (clipped, "wrist-extension 24" ran into the next
+/// tile's "pronation 18µV").
+fn tile_title(name: &str, peak_uv: f32, tile_w: u16) -> String {
+    let peak = format!(" {peak_uv:.0}µV");
+    let room = (tile_w as usize).saturating_sub(1 + peak.chars().count());
+    let name: String = if name.chars().count() > room {
+        let mut short: String = name.chars().take(room.saturating_sub(1)).collect();
+        short.push('…');
+        short
+    } else {
+        name.to_string()
+    };
+    format!("{name}{peak}")
+}
+
 /// Average heatmaps as tiles (title line + 8x16 grid), as many as fit, the cursor's first.
 fn draw_heatmaps(frame: &mut Frame, area: Rect, v: &ArmView, cursor: usize) {
     let tile_w = GRID_COLS as u16 + 2;
@@ -602,7 +618,7 @@ fn draw_heatmaps(frame: &mut Frame, area: Rect, v: &ArmView, cursor: usize) {
         };
         frame.render_widget(
             Paragraph::new(Line::styled(
-                format!("{} {:.0}µV", g.gestures[i].name(), scale),
+                tile_title(g.gestures[i].name(), scale, tile_w),
                 style,
             )),
             title,
@@ -618,5 +634,16 @@ fn draw_heatmaps(frame: &mut Frame, area: Rect, v: &ArmView, cursor: usize) {
                 grid,
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_tile_title_keeps_its_peak_and_a_gap_before_the_next_tile() {
+        assert_eq!(super::tile_title("rest", 6.0, 18), "rest 6µV");
+        let t = super::tile_title("wrist-extension", 24.0, 18);
+        assert_eq!(t, "wrist-exten… 24µV");
+        assert_eq!(t.chars().count(), 17);
     }
 }
