@@ -155,3 +155,75 @@ fn a_user_without_study_days_is_told_what_to_run() {
     }
     screen(&a);
 }
+
+/// The line of the dashboard that holds `what`.
+fn line_with(s: &str, what: &str) -> String {
+    s.lines()
+        .find(|l| l.contains(what))
+        .unwrap_or("")
+        .to_string()
+}
+
+#[test]
+fn the_dashboard_ticks_what_the_day_holds_and_flags_a_model_older_than_a_collection() {
+    use myoteleop::store::{CollectionSession, SessionKind, SessionStatus, Store};
+    let dir = tempfile::tempdir().unwrap();
+    fixtures::seed(dir.path());
+    let a = dashboard(dir.path(), 0);
+    // Day 4 of the fixture: both arms' models and two cup trials, no donning, MVC or Motion Test.
+    let s = screen(&a);
+    assert!(line_with(&s, "Donning").contains("[>]"), "{s}");
+    assert!(line_with(&s, "Collection").contains("[ ]"), "{s}");
+    let training = line_with(&s, "Training");
+    assert!(training.contains("[x]"), "{s}");
+    assert!(line_with(&s, "Motion Test").contains("[ ]"), "{s}");
+    let live = line_with(&s, "Live control");
+    assert!(
+        live.contains("[x]") && live.contains("2 task trial(s) today, 2 completed"),
+        "{s}"
+    );
+    let t = a.dashboard().today().unwrap().clone();
+    assert!(t.training_done() && t.models.len() == 2, "{t:?}");
+    assert_eq!(t.next_step(), Some(0));
+
+    // A collection completed after the day's models makes them stale.
+    drop(a);
+    {
+        let store = Store::open(&fixtures::db(dir.path())).unwrap();
+        let s = store
+            .begin_session(CollectionSession {
+                id: 0,
+                user: "P01".into(),
+                date: fixtures::date(4),
+                seq_in_day: 0,
+                kind: SessionKind::Collection,
+                protocol: "daily-calibration".into(),
+                protocol_toml: String::new(),
+                effort_band: None,
+                gestures: Vec::new(),
+                planned_trials: 0,
+                status: SessionStatus::InProgress,
+                started_utc: "2026-12-13T16:00:00Z".into(),
+                ended_utc: None,
+                recording: None,
+                sample_rate_hz: 4000.0,
+                notes: String::new(),
+            })
+            .unwrap();
+        store
+            .update_session(&CollectionSession {
+                status: SessionStatus::Completed,
+                ended_utc: Some("2026-12-13T16:20:00Z".into()),
+                ..s
+            })
+            .unwrap();
+    }
+    let a = dashboard(dir.path(), 0);
+    let t = a.dashboard().today().unwrap().clone();
+    assert_eq!(t.collections_completed, 1);
+    assert!(!t.training_done(), "{t:?}");
+    let s = screen(&a);
+    assert!(line_with(&s, "Collection").contains("[x]"), "{s}");
+    assert!(line_with(&s, "Training").contains("[ ]"), "{s}");
+    assert!(s.contains("t retrains"), "{s}");
+}

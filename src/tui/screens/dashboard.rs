@@ -10,7 +10,8 @@ use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::gesture::Gesture;
 use crate::robot::tasks::TaskId;
-use crate::store::{SessionKind, SessionStatus, User};
+use crate::signal::Arm;
+use crate::store::{ModelRecord, SessionId, SessionKind, SessionStatus, User};
 use crate::tui::app::Message;
 use crate::tui::calib::Ctx;
 use crate::tui::screens::{Nav, Screen, ScreenId, SessionKindChoice};
@@ -53,12 +54,94 @@ pub struct Today {
     pub collections_completed: usize,
     pub collections_in_progress: usize,
     pub mvc_sessions_today: usize,
+    /// Screening sessions completed today.
+    pub screenings_completed: usize,
+    /// Vocabulary decisions recorded today.
+    pub vocab_decisions: usize,
+    /// Per arm in use, `(arm, trained today, today's newest model covers every collection
+    /// completed today)`.
+    pub models: Vec<(Arm, bool, bool)>,
+    /// Motion Tests today, and the newest one's mean real-time accuracy (0–1).
+    pub motion_tests: usize,
+    pub motion_accuracy: Option<f64>,
+    /// Task trials today, and how many were completed.
+    pub task_trials: usize,
+    pub tasks_completed: usize,
 }
 
 impl Today {
     pub fn mvc_done(&self) -> bool {
         self.mvc_missing.is_empty()
     }
+
+    /// Every arm in use has a model trained today on all of today's completed collections.
+    pub fn training_done(&self) -> bool {
+        !self.models.is_empty() && self.models.iter().all(|(_, _, current)| *current)
+    }
+
+    /// The step the clinician should take next, as its checklist index: donning, MVC,
+    /// collection, training, Motion Test, live control; `None` when every step is done.
+    pub fn next_step(&self) -> Option<usize> {
+        [
+            self.donning_done,
+            self.mvc_done(),
+            self.collections_completed > 0,
+            self.training_done(),
+            self.motion_tests > 0,
+            self.task_trials > 0,
+        ]
+        .iter()
+        .position(|done| !done)
+    }
+
+    fn training_detail(&self) -> String {
+        if self.models.is_empty() {
+            return "no arm in use".into();
+        }
+        let arms = |want: fn(&(Arm, bool, bool)) -> bool| {
+            self.models
+                .iter()
+                .filter(|m| want(m))
+                .map(|(arm, _, _)| arm.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        if self.training_done() {
+            return format!("{}: up to date with today's collections", arms(|_| true));
+        }
+        let mut parts = Vec::new();
+        let untrained = arms(|m| !m.1);
+        if !untrained.is_empty() {
+            parts.push(format!("{untrained}: not trained today"));
+        }
+        let stale = arms(|m| m.1 && !m.2);
+        if !stale.is_empty() {
+            parts.push(format!("{stale}: older than a collection, t retrains"));
+        }
+        parts.join(" · ")
+    }
+}
+
+/// Per arm, whether a model was trained for `date` and whether the newest such model was
+/// trained on every collection session completed that day (a later session means the model
+/// is stale and training should be run again).
+pub fn model_state(
+    arms: &[Arm],
+    models: &[ModelRecord],
+    completed_today: &[SessionId],
+    date: chrono::NaiveDate,
+) -> Vec<(Arm, bool, bool)> {
+    arms.iter()
+        .map(|&arm| {
+            let newest = models
+                .iter()
+                .filter(|m| m.arm == arm && m.date == date)
+                .max_by_key(|m| m.id);
+            let current =
+                newest.is_some_and(|m| completed_today.iter().all(|s| m.sessions.contains(s)));
+            (arm, newest.is_some(), current)
+        })
+        .collect()
 }
 
 /// Gestures of `u`'s vocabulary (rest excepted) that have no MVC reference, as `arm gesture`.
@@ -113,10 +196,29 @@ impl DashboardScreen {
             let sessions = s
                 .sessions(&user.id, Some(date))
                 .map_err(|e| e.to_string())?;
-            Ok((d, sessions))
+            let models = s.models(&user.id, None).map_err(|e| e.to_string())?;
+            let tests = s
+                .motion_tests(&user.id, Some(date))
+                .map_err(|e| e.to_string())?;
+            let trials = s
+                .task_trials(&user.id, Some(date))
+                .map_err(|e| e.to_string())?;
+            let decisions = s
+                .vocab_decisions(&user.id, Some(date))
+                .map_err(|e| e.to_string())?;
+            Ok((d, sessions, models, tests, trials, decisions.len()))
         });
         match result {
-            Ok((d, sessions)) => {
+            Ok((d, sessions, models, tests, trials, vocab_decisions)) => {
+                let completed = |k: SessionKind| {
+                    sessions
+                        .iter()
+                        .filter(move |s| s.kind == k && s.status == SessionStatus::Completed)
+                };
+                let collected: Vec<SessionId> = completed(SessionKind::Collection)
+                    .chain(completed(SessionKind::TargetedRecollection))
+                    .map(|s| s.id)
+                    .collect();
                 let coll = |st: SessionStatus| {
                     sessions
                         .iter()
@@ -135,6 +237,13 @@ impl DashboardScreen {
                         .iter()
                         .filter(|s| s.kind == SessionKind::Mvc)
                         .count(),
+                    screenings_completed: completed(SessionKind::Screening).count(),
+                    vocab_decisions,
+                    models: model_state(&user.arms, &models, &collected, date),
+                    motion_tests: tests.len(),
+                    motion_accuracy: tests.last().map(|t| t.totals.mean_realtime_accuracy),
+                    task_trials: trials.len(),
+                    tasks_completed: trials.iter().filter(|t| t.completed).count(),
                 });
             }
             Err(e) => self.error = Some(e),
@@ -220,17 +329,11 @@ impl DashboardScreen {
             Span::raw(format!("today {}", t.date)),
         ]));
         lines.push(Line::raw(""));
-        let next = if !t.donning_done {
-            0
-        } else if !t.mvc_done() {
-            1
-        } else {
-            2
-        };
+        let next = t.next_step();
         let item = |i: usize, done: bool, key: &str, text: String, detail: String| {
             let (mark, style) = if done {
                 ("[x]", theme::good())
-            } else if i == next {
+            } else if Some(i) == next {
                 ("[>]", theme::key())
             } else {
                 ("[ ]", theme::dim())
@@ -268,7 +371,7 @@ impl DashboardScreen {
         ));
         lines.push(item(
             2,
-            false,
+            t.collections_completed > 0,
             "c",
             "Collection sessions".into(),
             format!(
@@ -281,38 +384,74 @@ impl DashboardScreen {
                 }
             ),
         ));
-        lines.push(Line::from(vec![
-            Span::styled(" [ ] ", theme::dim()),
-            Span::styled("s ", theme::key()),
-            Span::raw("Screening"),
-            Span::styled("  every catalog gesture, both arms", theme::dim()),
-        ]));
-        lines.push(Line::from(vec![
-            Span::styled(" [ ] ", theme::dim()),
-            Span::styled("v ", theme::key()),
-            Span::raw("Vocabulary"),
-            Span::styled("  from screening data", theme::dim()),
-        ]));
+        // Screening and the vocabulary are occasional steps (the exploratory phase), never "next".
+        let optional = |done: bool, key: &str, text: &str, detail: String| {
+            let (mark, style) = if done {
+                ("[x]", theme::good())
+            } else {
+                ("[ ]", theme::dim())
+            };
+            Line::from(vec![
+                Span::styled(format!(" {mark} "), style),
+                Span::styled(format!("{key} "), theme::key()),
+                Span::raw(text.to_string()),
+                Span::styled(format!("  {detail}"), theme::dim()),
+            ])
+        };
+        lines.push(optional(
+            t.screenings_completed > 0,
+            "s",
+            "Screening",
+            if t.screenings_completed > 0 {
+                format!("{} completed today", t.screenings_completed)
+            } else {
+                "every catalog gesture, to choose a vocabulary".into()
+            },
+        ));
+        lines.push(optional(
+            t.vocab_decisions > 0,
+            "v",
+            "Vocabulary",
+            if t.vocab_decisions > 0 {
+                format!("{} decision(s) recorded today", t.vocab_decisions)
+            } else {
+                "from screening data".into()
+            },
+        ));
         lines.push(item(
             3,
-            false,
+            t.training_done(),
             "t",
             "Training".into(),
-            "per-arm CNNs from today's collections".into(),
+            t.training_detail(),
         ));
         lines.push(item(
             4,
-            false,
+            t.motion_tests > 0,
             "e",
             "Motion Test".into(),
-            "online accuracy with the live decoder".into(),
+            match t.motion_accuracy {
+                Some(a) => format!(
+                    "{} today, the latest {:.0} % real-time accuracy",
+                    t.motion_tests,
+                    a * 100.0
+                ),
+                None => "online accuracy with the live decoder".into(),
+            },
         ));
         lines.push(item(
             5,
-            false,
+            t.task_trials > 0,
             "l",
             "Live control".into(),
-            "a task with the robot, driven by the scripted pilot".into(),
+            if t.task_trials > 0 {
+                format!(
+                    "{} task trial(s) today, {} completed",
+                    t.task_trials, t.tasks_completed
+                )
+            } else {
+                "a task with the robot, driven by the scripted pilot".into()
+            },
         ));
         lines.push(Line::raw(""));
         lines.push(Line::styled(
