@@ -14,6 +14,16 @@ pub fn quantise_uv(uv: f32) -> f32 {
     (round_half_away(uv as f64 / UV_PER_BIT).clamp(-32768, 32767) as f64 * UV_PER_BIT) as f32
 }
 
+/// [`quantise_uv`] without a branch or a saturating integer cast, so that a loop of it
+/// vectorises: clamping before rounding gives the same step (the rails are whole steps and
+/// rounding is monotonic). `f64::trunc` is one instruction with SSE4.1 and later, so use this
+/// in code compiled for AVX2 or AVX-512; in baseline x86-64 code it is a libm call.
+#[inline(always)]
+pub fn quantise_uv_branchless(uv: f32) -> f32 {
+    let q = (uv as f64 / UV_PER_BIT).clamp(-32768.0, 32767.0);
+    ((q + 0.5f64.copysign(q)).trunc() * UV_PER_BIT) as f32
+}
+
 /// `x.round()` for |x| < 2³¹ without a libm call: without SSE4.1 in the baseline target,
 /// `f64::round` is a function call, and this sits in the simulator's innermost loop. Values
 /// beyond the i32 range saturate (Rust's `as` casts saturate), which the callers clamp anyway.
@@ -37,6 +47,23 @@ mod tests {
         ] {
             let expected = x.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
             assert_eq!(round_half_away(x), expected, "{x}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_branchless_quantiser_gives_the_same_steps(uv in -1e5f32..1e5f32) {
+            proptest::prop_assert_eq!(quantise_uv_branchless(uv), quantise_uv(uv));
+        }
+    }
+
+    #[test]
+    fn the_branchless_quantiser_agrees_at_steps_halves_and_rails() {
+        for k in -33000i32..33000 {
+            for frac in [0.0, 0.4999, 0.5, 0.5001, -0.5] {
+                let uv = ((k as f64 + frac) * UV_PER_BIT) as f32;
+                assert_eq!(quantise_uv_branchless(uv), quantise_uv(uv), "{uv}");
+            }
         }
     }
 }

@@ -68,7 +68,7 @@ impl RhdWriter {
         while !rest.is_empty() {
             let take = (block_values - self.pending.len()).min(rest.len());
             let (now, later) = rest.split_at(take);
-            self.pending.extend(now.iter().map(|&uv| uv_to_code(uv)));
+            encode_codes(now, &mut self.pending);
             rest = later;
             if self.pending.len() == block_values {
                 self.write_pending_block()?;
@@ -169,6 +169,13 @@ fn check_frames(n_channels: usize, frames_uv: &[f32]) -> Result<(), SignalError>
             format!("not a whole number of {n_channels}-channel frames"),
         ));
     }
+    // An integer OR-reduction vectorises; the search for the culprit runs only when it finds one.
+    let bad = frames_uv
+        .iter()
+        .fold(0u32, |acc, v| acc | u32::from(!v.is_finite()));
+    if bad == 0 {
+        return Ok(());
+    }
     if let Some(i) = frames_uv.iter().position(|v| !v.is_finite()) {
         return Err(SignalError::invalid(
             "sample",
@@ -181,6 +188,46 @@ fn check_frames(n_channels: usize, frames_uv: &[f32]) -> Result<(), SignalError>
         ));
     }
     Ok(())
+}
+
+/// Appends the codes of finite `frames_uv` to `out`, in a loop compiled for AVX-512 or AVX2
+/// when the CPU has them (a session's recording is a million values a second).
+fn encode_codes(frames_uv: &[f32], out: &mut Vec<u16>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports the features the function is compiled for.
+            unsafe { encode_avx512(frames_uv, out) };
+            return;
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            unsafe { encode_avx2(frames_uv, out) };
+            return;
+        }
+    }
+    out.extend(frames_uv.iter().map(|&uv| uv_to_code(uv)));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2")]
+fn encode_avx512(frames_uv: &[f32], out: &mut Vec<u16>) {
+    out.extend(frames_uv.iter().map(|&uv| uv_to_code_branchless(uv)));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn encode_avx2(frames_uv: &[f32], out: &mut Vec<u16>) {
+    out.extend(frames_uv.iter().map(|&uv| uv_to_code_branchless(uv)));
+}
+
+/// [`uv_to_code`] for a finite `uv` without branches, so that a loop of it vectorises (see
+/// `amplifier::quantise_uv_branchless`: clamping before rounding gives the same code).
+#[inline(always)]
+fn uv_to_code_branchless(uv: f32) -> u16 {
+    let q = f64::from(uv) / AMPLIFIER_UV_PER_BIT;
+    let steps = (q + 0.5f64.copysign(q)).trunc() + f64::from(AMPLIFIER_ZERO_CODE);
+    steps.clamp(0.0, f64::from(u16::MAX)) as u16
 }
 
 /// µV → amplifier code: nearest 0.195 µV step above 32768, clamped to u16.
@@ -207,6 +254,28 @@ mod tests {
         assert_eq!(uv_to_code(1e6), 65535);
         assert!((code_to_uv(0) + 6389.76).abs() < 1e-3);
         assert!((code_to_uv(65535) - 6389.565).abs() < 1e-3);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_branchless_encoder_gives_the_same_codes(uv in -1e5f32..1e5f32) {
+            proptest::prop_assert_eq!(uv_to_code_branchless(uv), uv_to_code(uv));
+        }
+    }
+
+    #[test]
+    fn the_vectorised_encoder_matches_at_steps_halves_and_rails() {
+        let mut uv = Vec::new();
+        for k in -33_000i32..33_000 {
+            for frac in [0.0, 0.4999, 0.5, 0.5001, -0.5] {
+                uv.push(((k as f64 + frac) * AMPLIFIER_UV_PER_BIT) as f32);
+            }
+        }
+        uv.extend([1e30, -1e30, f32::MAX, f32::MIN]);
+        let mut codes = Vec::new();
+        encode_codes(&uv, &mut codes);
+        let expected: Vec<u16> = uv.iter().map(|&v| uv_to_code(v)).collect();
+        assert_eq!(codes, expected);
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! mains hum, electrode drift and motion artefact set by its contact impedance, and is clipped
 //! and quantised like the Intan RHD2164 ADC. Everything is deterministic from the seed.
 
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, mpsc};
 
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -22,7 +22,7 @@ use super::anatomy::{MUSCLES, attenuation};
 use super::donning::{BadKind, Donning, Placement};
 use super::participant::{AttemptVariability, INTACT_MVC_AMPLITUDE_UV, Participant};
 use crate::gesture::Gesture;
-use crate::signal::amplifier::{INPUT_NOISE_UV_RMS, RAIL_UV, quantise_uv};
+use crate::signal::amplifier::{INPUT_NOISE_UV_RMS, RAIL_UV, quantise_uv, quantise_uv_branchless};
 use crate::signal::filter::{FilterBank, butterworth};
 use crate::signal::layout::{ELECTRODE_PITCH_MM, GRID_COLS, GRID_ROWS, grid_position};
 use crate::signal::{Arm, CHANNELS_PER_ARM, SignalError, SignalSource, StreamInfo};
@@ -579,7 +579,52 @@ impl ArmModel {
         }
         self.mixed.gemm(1.0, &self.mixing, &self.sources, 0.0);
 
-        // Electrical terms per channel.
+        self.add_electrical_terms(n, t0, fs, mains_hz);
+    }
+
+    /// Adds the electrode's own terms to the mixed EMG of every channel — gain, amplifier
+    /// noise, mains pickup, drift, motion artefact — and quantises like the chip. Runs the
+    /// per-channel loop compiled for AVX-512 or AVX2 when the CPU has them (chosen at run
+    /// time, as the filters do): it is most of the simulator's arithmetic.
+    fn add_electrical_terms(&mut self, n: usize, t0: u64, fs: f64, mains_hz: f64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                unsafe { self.electrical_avx512(n, t0, fs, mains_hz) };
+                return;
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: as above.
+                unsafe { self.electrical_avx2(n, t0, fs, mains_hz) };
+                return;
+            }
+        }
+        self.electrical_generic(n, t0, fs, mains_hz, quantise_uv);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    fn electrical_avx512(&mut self, n: usize, t0: u64, fs: f64, mains_hz: f64) {
+        self.electrical_generic(n, t0, fs, mains_hz, quantise_uv_branchless)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn electrical_avx2(&mut self, n: usize, t0: u64, fs: f64, mains_hz: f64) {
+        self.electrical_generic(n, t0, fs, mains_hz, quantise_uv_branchless)
+    }
+
+    #[inline(always)]
+    fn electrical_generic(
+        &mut self,
+        n: usize,
+        t0: u64,
+        fs: f64,
+        mains_hz: f64,
+        quantise: impl Fn(f32) -> f32,
+    ) {
+        let dt = 1.0 / fs;
         let w = 2.0 * std::f64::consts::PI * mains_hz / fs;
         let drift_keep = (-dt * 16.0 / DRIFT_TAU_S).exp();
         let drift_kick = (1.0 - drift_keep * drift_keep).sqrt();
@@ -611,14 +656,18 @@ impl ArmModel {
             }
             let frame = &mut out[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM];
             let noise = &self.noise[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM];
-            for ch in 0..CHANNELS_PER_ARM {
-                let x = frame[ch] * k.gain[ch]
-                    + k.noise_uv[ch] * noise[ch]
-                    + k.mains_sin[ch] * s
-                    + k.mains_cos[ch] * c
-                    + self.drift_now[ch]
-                    + k.artefact_weight[ch] * art;
-                frame[ch] = quantise_uv(x);
+            let terms = frame
+                .iter_mut()
+                .zip(noise)
+                .zip(&self.drift_now)
+                .zip(&k.gain)
+                .zip(&k.noise_uv)
+                .zip(&k.mains_sin)
+                .zip(&k.mains_cos)
+                .zip(&k.artefact_weight);
+            for (((((((y, z), drift), gain), noise_uv), sin_uv), cos_uv), art_w) in terms {
+                let x = *y * gain + noise_uv * z + sin_uv * s + cos_uv * c + drift + art_w * art;
+                *y = quantise(x);
             }
             for &(ch, kind) in &k.faults {
                 match kind {
@@ -651,12 +700,102 @@ fn poisson_quantile(mean: f64, u: f64) -> u64 {
     k
 }
 
+/// One block of one arm to synthesise on the worker thread.
+struct ArmJob {
+    arm: Box<ArmModel>,
+    n: usize,
+    cmd: ArmCommand,
+    participant: Arc<Participant>,
+    t0: u64,
+    fs: f64,
+    mains_hz: f64,
+}
+
+/// A thread that lives as long as the sleeves and synthesises the right arm while the caller
+/// synthesises the left: the arm's model travels to it and back with each block (a pointer
+/// move), so no state is shared. Spawning a scoped thread per 40 ms block instead cost a
+/// thread creation 25 times per simulated second (about a tenth of the simulator's time in a
+/// `collect --speed 100` session, much of it in the kernel).
+#[derive(Debug)]
+struct ArmWorker {
+    jobs: Option<mpsc::SyncSender<ArmJob>>,
+    done: mpsc::Receiver<Box<ArmModel>>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for ArmJob {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ArmJob").field("n", &self.n).finish()
+    }
+}
+
+impl ArmWorker {
+    fn spawn() -> Result<ArmWorker, SignalError> {
+        let (jobs, rx) = mpsc::sync_channel::<ArmJob>(1);
+        let (tx, done) = mpsc::sync_channel(1);
+        let handle = std::thread::Builder::new()
+            .name("sim-right-arm".into())
+            .spawn(move || {
+                for mut job in rx {
+                    job.arm.synthesise(
+                        job.n,
+                        job.cmd,
+                        &job.participant,
+                        job.t0,
+                        job.fs,
+                        job.mains_hz,
+                    );
+                    if tx.send(job.arm).is_err() {
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| SignalError::io("simulated right arm's thread", e))?;
+        Ok(ArmWorker {
+            jobs: Some(jobs),
+            done,
+            handle: Some(handle),
+        })
+    }
+
+    /// Starts `job`; when the thread is gone, hands the job back to run on the caller's thread.
+    fn start(&self, job: ArmJob) -> Result<(), ArmJob> {
+        match &self.jobs {
+            Some(tx) => tx.send(job).map_err(|e| e.0),
+            None => Err(job),
+        }
+    }
+
+    /// The arm of the job started last.
+    fn finish(&self) -> Box<ArmModel> {
+        match self.done.recv() {
+            Ok(arm) => arm,
+            // The worker only stops when its arm's synthesis panicked: re-raise it here, as a
+            // scoped thread's join would.
+            Err(_) => panic!("the simulated right arm's synthesis panicked"),
+        }
+    }
+}
+
+impl Drop for ArmWorker {
+    fn drop(&mut self) {
+        self.jobs = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
 /// The simulated bimanual sleeves.
 #[derive(Debug)]
 pub struct SimulatedSleeves {
     info: StreamInfo,
     cfg: SleevesConfig,
-    arms: [ArmModel; 2],
+    /// `cfg.participant`, shared with the right arm's thread.
+    participant: Arc<Participant>,
+    /// Left and right; the right is `None` only while its block runs on `worker`.
+    arms: [Option<Box<ArmModel>>; 2],
+    worker: ArmWorker,
     pools: [Vec<(usize, f64, f64, f64)>; 2],
     control: SimControl,
     t: u64,
@@ -683,7 +822,9 @@ impl SimulatedSleeves {
                 pools(&cfg.participant, Arm::Left),
                 pools(&cfg.participant, Arm::Right),
             ],
-            arms: [left, right],
+            arms: [Some(Box::new(left)), Some(Box::new(right))],
+            participant: Arc::new(cfg.participant.clone()),
+            worker: ArmWorker::spawn()?,
             control: SimControl(Arc::new(Mutex::new(ControlState {
                 commands: [ArmCommand::REST; 2],
                 redon: None,
@@ -721,12 +862,15 @@ impl SimulatedSleeves {
             }
             (st.commands, st.redon.take())
         };
+        let [Some(left), Some(right)] = &mut self.arms else {
+            unreachable!("both arms are home between blocks")
+        };
         if let Some(d) = redon {
-            for i in 0..2 {
+            for (i, arm) in [&mut *left, &mut *right].into_iter().enumerate() {
                 let pools = std::mem::take(&mut self.pools[i]);
-                self.arms[i].donnings += 1;
-                let seed = self.arms[i].donning_seed();
-                self.arms[i].don(&d, &pools, seed);
+                arm.donnings += 1;
+                let seed = arm.donning_seed();
+                arm.don(&d, &pools, seed);
                 self.pools[i] = pools;
             }
             self.cfg.donning = d;
@@ -734,13 +878,31 @@ impl SimulatedSleeves {
         // The arms are independent: synthesise them on two threads (each arm owns its random
         // streams, so the samples do not depend on the scheduling).
         let (t, fs, mains) = (self.t, self.cfg.sample_rate_hz, self.cfg.mains_hz);
-        let participant = &self.cfg.participant;
-        let [left, right] = &mut self.arms;
-        std::thread::scope(|scope| {
-            scope.spawn(|| right.synthesise(n, commands[1], participant, t, fs, mains));
-            left.synthesise(n, commands[0], participant, t, fs, mains);
-        });
-        let (l, r) = (self.arms[0].mixed.as_slice(), self.arms[1].mixed.as_slice());
+        let job = ArmJob {
+            arm: self.arms[1].take().expect("the right arm is home"),
+            n,
+            cmd: commands[1],
+            participant: Arc::clone(&self.participant),
+            t0: t,
+            fs,
+            mains_hz: mains,
+        };
+        let on_worker = match self.worker.start(job) {
+            Ok(()) => true,
+            Err(mut job) => {
+                job.arm
+                    .synthesise(n, job.cmd, &job.participant, t, fs, mains);
+                self.arms[1] = Some(job.arm);
+                false
+            }
+        };
+        let left = self.arms[0].as_mut().expect("the left arm is home");
+        left.synthesise(n, commands[0], &self.participant, t, fs, mains);
+        if on_worker {
+            self.arms[1] = Some(self.worker.finish());
+        }
+        let arm = |i: usize| self.arms[i].as_ref().expect("both arms are home");
+        let (l, r) = (arm(0).mixed.as_slice(), arm(1).mixed.as_slice());
         out.reserve(n * 2 * CHANNELS_PER_ARM);
         for t in 0..n {
             out.extend_from_slice(&l[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM]);
