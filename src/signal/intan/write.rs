@@ -227,7 +227,12 @@ fn encode_avx2(frames_uv: &[f32], out: &mut Vec<u16>) {
 fn uv_to_code_branchless(uv: f32) -> u16 {
     let q = f64::from(uv) / AMPLIFIER_UV_PER_BIT;
     let steps = (q + 0.5f64.copysign(q)).trunc() + f64::from(AMPLIFIER_ZERO_CODE);
-    steps.clamp(0.0, f64::from(u16::MAX)) as u16
+    // `max`/`min` return the other operand for a NaN, so `code` is always a whole number in
+    // 0..=65535; the unchecked conversion is what lets the loop stay in vector registers (a
+    // saturating `as` is done lane by lane).
+    let code = steps.max(0.0).min(f64::from(u16::MAX));
+    // SAFETY: `code` is finite and within u32's range (see above).
+    unsafe { code.to_int_unchecked::<u32>() as u16 }
 }
 
 /// µV → amplifier code: nearest 0.195 µV step above 32768, clamped to u16.
