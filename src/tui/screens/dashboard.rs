@@ -330,64 +330,12 @@ impl DashboardScreen {
         ]));
         lines.push(Line::raw(""));
         let next = t.next_step();
-        let item = |i: usize, done: bool, key: &str, text: String, detail: String| {
+        // `step` is the checklist index, or `None` for an occasional step that is never "next".
+        let item = |step: Option<usize>, done: bool, key: &str, text: &str, detail: String| {
             let (mark, style) = if done {
                 ("[x]", theme::good())
-            } else if Some(i) == next {
+            } else if step.is_some() && step == next {
                 ("[>]", theme::key())
-            } else {
-                ("[ ]", theme::dim())
-            };
-            Line::from(vec![
-                Span::styled(format!(" {mark} "), style),
-                Span::styled(format!("{key} "), theme::key()),
-                Span::raw(text),
-                Span::styled(format!("  {detail}"), theme::dim()),
-            ])
-        };
-        lines.push(item(
-            0,
-            t.donning_done,
-            "o",
-            "Donning".into(),
-            if t.donning_done {
-                "done: collection allowed".into()
-            } else if t.donnings > 0 {
-                format!("{} recorded, none allows collection", t.donnings)
-            } else {
-                "not done today".into()
-            },
-        ));
-        lines.push(item(
-            1,
-            t.mvc_done(),
-            "m",
-            "MVC".into(),
-            if t.mvc_done() {
-                "references for every gesture".into()
-            } else {
-                format!("not done: {} missing", t.mvc_missing.len())
-            },
-        ));
-        lines.push(item(
-            2,
-            t.collections_completed > 0,
-            "c",
-            "Collection sessions".into(),
-            format!(
-                "{} completed today{}",
-                t.collections_completed,
-                if t.collections_in_progress > 0 {
-                    format!(", {} in progress (c resumes)", t.collections_in_progress)
-                } else {
-                    String::new()
-                }
-            ),
-        ));
-        // Screening and the vocabulary are occasional steps (the exploratory phase), never "next".
-        let optional = |done: bool, key: &str, text: &str, detail: String| {
-            let (mark, style) = if done {
-                ("[x]", theme::good())
             } else {
                 ("[ ]", theme::dim())
             };
@@ -398,7 +346,47 @@ impl DashboardScreen {
                 Span::styled(format!("  {detail}"), theme::dim()),
             ])
         };
-        lines.push(optional(
+        lines.push(item(
+            Some(0),
+            t.donning_done,
+            "o",
+            "Donning",
+            if t.donning_done {
+                "done: collection allowed".into()
+            } else if t.donnings > 0 {
+                format!("{} recorded, none allows collection", t.donnings)
+            } else {
+                "not done today".into()
+            },
+        ));
+        lines.push(item(
+            Some(1),
+            t.mvc_done(),
+            "m",
+            "MVC",
+            if t.mvc_done() {
+                "references for every gesture".into()
+            } else {
+                format!("not done: {} missing", t.mvc_missing.len())
+            },
+        ));
+        lines.push(item(
+            Some(2),
+            t.collections_completed > 0,
+            "c",
+            "Collection sessions",
+            format!(
+                "{} completed today{}",
+                t.collections_completed,
+                if t.collections_in_progress > 0 {
+                    format!(", {} in progress (c resumes)", t.collections_in_progress)
+                } else {
+                    String::new()
+                }
+            ),
+        ));
+        lines.push(item(
+            None,
             t.screenings_completed > 0,
             "s",
             "Screening",
@@ -408,7 +396,8 @@ impl DashboardScreen {
                 "every catalog gesture, to choose a vocabulary".into()
             },
         ));
-        lines.push(optional(
+        lines.push(item(
+            None,
             t.vocab_decisions > 0,
             "v",
             "Vocabulary",
@@ -419,17 +408,17 @@ impl DashboardScreen {
             },
         ));
         lines.push(item(
-            3,
+            Some(3),
             t.training_done(),
             "t",
-            "Training".into(),
+            "Training",
             t.training_detail(),
         ));
         lines.push(item(
-            4,
+            Some(4),
             t.motion_tests > 0,
             "e",
-            "Motion Test".into(),
+            "Motion Test",
             match t.motion_accuracy {
                 Some(a) => format!(
                     "{} today, the latest {:.0} % real-time accuracy",
@@ -440,10 +429,10 @@ impl DashboardScreen {
             },
         ));
         lines.push(item(
-            5,
+            Some(5),
             t.task_trials > 0,
             "l",
-            "Live control".into(),
+            "Live control",
             if t.task_trials > 0 {
                 format!(
                     "{} task trial(s) today, {} completed",
