@@ -20,8 +20,18 @@ pub fn quantise_uv(uv: f32) -> f32 {
 /// in code compiled for AVX2 or AVX-512; in baseline x86-64 code it is a libm call.
 #[inline(always)]
 pub fn quantise_uv_branchless(uv: f32) -> f32 {
-    let q = (uv as f64 / UV_PER_BIT).clamp(-32768.0, 32767.0);
-    ((q + 0.5f64.copysign(q)).trunc() * UV_PER_BIT) as f32
+    (adc_step_branchless(uv) * UV_PER_BIT) as f32
+}
+
+/// The ADC step the chip reports for `uv`, −32768…32767 as a whole `f64`, without branches
+/// (see [`quantise_uv_branchless`]); shared with the .rhd encoder, whose codes are this plus
+/// 32768. `max`/`min` return the other operand for a NaN, so the result is always in range.
+#[inline(always)]
+pub fn adc_step_branchless(uv: f32) -> f64 {
+    // not `clamp`: it keeps a NaN, and the encoder's unchecked conversion must never see one
+    #[allow(clippy::manual_clamp)]
+    let q = (uv as f64 / UV_PER_BIT).max(-32768.0).min(32767.0);
+    (q + 0.5f64.copysign(q)).trunc()
 }
 
 /// `x.round()` for |x| < 2³¹ without a libm call: without SSE4.1 in the baseline target,

@@ -221,17 +221,15 @@ fn encode_avx2(frames_uv: &[f32], out: &mut Vec<u16>) {
     out.extend(frames_uv.iter().map(|&uv| uv_to_code_branchless(uv)));
 }
 
-/// [`uv_to_code`] for a finite `uv` without branches, so that a loop of it vectorises (see
-/// `amplifier::quantise_uv_branchless`: clamping before rounding gives the same code).
+/// [`uv_to_code`] without branches, so that a loop of it vectorises: the chip's clamped step
+/// (`amplifier::adc_step_branchless`; clamping before rounding gives the same code) above
+/// 32768. The unchecked conversion is what keeps the loop in vector registers (a saturating
+/// `as` is done lane by lane).
 #[inline(always)]
 fn uv_to_code_branchless(uv: f32) -> u16 {
-    let q = f64::from(uv) / AMPLIFIER_UV_PER_BIT;
-    let steps = (q + 0.5f64.copysign(q)).trunc() + f64::from(AMPLIFIER_ZERO_CODE);
-    // `max`/`min` return the other operand for a NaN, so `code` is always a whole number in
-    // 0..=65535; the unchecked conversion is what lets the loop stay in vector registers (a
-    // saturating `as` is done lane by lane).
-    let code = steps.max(0.0).min(f64::from(u16::MAX));
-    // SAFETY: `code` is finite and within u32's range (see above).
+    let code = crate::signal::amplifier::adc_step_branchless(uv) + f64::from(AMPLIFIER_ZERO_CODE);
+    // SAFETY: the step is a whole number in −32768..=32767 even for a NaN, so `code` is one
+    // in 0..=65535.
     unsafe { code.to_int_unchecked::<u32>() as u16 }
 }
 

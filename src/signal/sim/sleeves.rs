@@ -758,20 +758,18 @@ impl ArmWorker {
         })
     }
 
-    /// Starts `job`; when the thread is gone, hands the job back to run on the caller's thread.
-    fn start(&self, job: ArmJob) -> Result<(), ArmJob> {
-        match &self.jobs {
-            Some(tx) => tx.send(job).map_err(|e| e.0),
-            None => Err(job),
-        }
+    /// Starts `job` on the thread; [`ArmWorker::finish`] returns its arm.
+    fn start(&self, job: ArmJob) {
+        // The thread only stops early when its arm's synthesis panicked: re-raise it here, as
+        // a scoped thread's join would (the `jobs` sender is dropped only in `drop`).
+        let sent = self.jobs.as_ref().is_some_and(|tx| tx.send(job).is_ok());
+        assert!(sent, "the simulated right arm's synthesis panicked");
     }
 
     /// The arm of the job started last.
     fn finish(&self) -> Box<ArmModel> {
         match self.done.recv() {
             Ok(arm) => arm,
-            // The worker only stops when its arm's synthesis panicked: re-raise it here, as a
-            // scoped thread's join would.
             Err(_) => panic!("the simulated right arm's synthesis panicked"),
         }
     }
@@ -793,8 +791,9 @@ pub struct SimulatedSleeves {
     cfg: SleevesConfig,
     /// `cfg.participant`, shared with the right arm's thread.
     participant: Arc<Participant>,
-    /// Left and right; the right is `None` only while its block runs on `worker`.
-    arms: [Option<Box<ArmModel>>; 2],
+    left: ArmModel,
+    /// `None` only while its block runs on `worker`.
+    right: Option<Box<ArmModel>>,
     worker: ArmWorker,
     pools: [Vec<(usize, f64, f64, f64)>; 2],
     control: SimControl,
@@ -822,7 +821,8 @@ impl SimulatedSleeves {
                 pools(&cfg.participant, Arm::Left),
                 pools(&cfg.participant, Arm::Right),
             ],
-            arms: [Some(Box::new(left)), Some(Box::new(right))],
+            left,
+            right: Some(Box::new(right)),
             participant: Arc::new(cfg.participant.clone()),
             worker: ArmWorker::spawn()?,
             control: SimControl(Arc::new(Mutex::new(ControlState {
@@ -862,11 +862,12 @@ impl SimulatedSleeves {
             }
             (st.commands, st.redon.take())
         };
-        let [Some(left), Some(right)] = &mut self.arms else {
-            unreachable!("both arms are home between blocks")
-        };
+        let right = self
+            .right
+            .as_mut()
+            .expect("the right arm is home between blocks");
         if let Some(d) = redon {
-            for (i, arm) in [&mut *left, &mut *right].into_iter().enumerate() {
+            for (i, arm) in [&mut self.left, &mut **right].into_iter().enumerate() {
                 let pools = std::mem::take(&mut self.pools[i]);
                 arm.donnings += 1;
                 let seed = arm.donning_seed();
@@ -878,31 +879,19 @@ impl SimulatedSleeves {
         // The arms are independent: synthesise them on two threads (each arm owns its random
         // streams, so the samples do not depend on the scheduling).
         let (t, fs, mains) = (self.t, self.cfg.sample_rate_hz, self.cfg.mains_hz);
-        let job = ArmJob {
-            arm: self.arms[1].take().expect("the right arm is home"),
+        self.worker.start(ArmJob {
+            arm: self.right.take().expect("the right arm is home"),
             n,
             cmd: commands[1],
             participant: Arc::clone(&self.participant),
             t0: t,
             fs,
             mains_hz: mains,
-        };
-        let on_worker = match self.worker.start(job) {
-            Ok(()) => true,
-            Err(mut job) => {
-                job.arm
-                    .synthesise(n, job.cmd, &job.participant, t, fs, mains);
-                self.arms[1] = Some(job.arm);
-                false
-            }
-        };
-        let left = self.arms[0].as_mut().expect("the left arm is home");
-        left.synthesise(n, commands[0], &self.participant, t, fs, mains);
-        if on_worker {
-            self.arms[1] = Some(self.worker.finish());
-        }
-        let arm = |i: usize| self.arms[i].as_ref().expect("both arms are home");
-        let (l, r) = (arm(0).mixed.as_slice(), arm(1).mixed.as_slice());
+        });
+        self.left
+            .synthesise(n, commands[0], &self.participant, t, fs, mains);
+        let right = self.right.insert(self.worker.finish());
+        let (l, r) = (self.left.mixed.as_slice(), right.mixed.as_slice());
         out.reserve(n * 2 * CHANNELS_PER_ARM);
         for t in 0..n {
             out.extend_from_slice(&l[t * CHANNELS_PER_ARM..(t + 1) * CHANNELS_PER_ARM]);

@@ -210,34 +210,27 @@ impl DashboardScreen {
         });
         match result {
             Ok((d, sessions, models, tests, trials, vocab_decisions)) => {
-                let completed = |k: SessionKind| {
+                use {SessionKind as K, SessionStatus as S};
+                let of = |k: K, st: S| {
                     sessions
                         .iter()
-                        .filter(move |s| s.kind == k && s.status == SessionStatus::Completed)
+                        .filter(move |s| s.kind == k && s.status == st)
                 };
-                let collected: Vec<SessionId> = completed(SessionKind::Collection)
-                    .chain(completed(SessionKind::TargetedRecollection))
+                let collected: Vec<SessionId> = of(K::Collection, S::Completed)
+                    .chain(of(K::TargetedRecollection, S::Completed))
                     .map(|s| s.id)
                     .collect();
-                let coll = |st: SessionStatus| {
-                    sessions
-                        .iter()
-                        .filter(|s| s.kind == SessionKind::Collection && s.status == st)
-                        .count()
-                };
+
                 self.today = Some(Today {
                     user: user.id.clone(),
                     date: date.to_string(),
                     donning_done: d.iter().any(|r| r.passed || r.override_reason.is_some()),
                     donnings: d.len(),
                     mvc_missing: mvc_missing(&user),
-                    collections_completed: coll(SessionStatus::Completed),
-                    collections_in_progress: coll(SessionStatus::InProgress),
-                    mvc_sessions_today: sessions
-                        .iter()
-                        .filter(|s| s.kind == SessionKind::Mvc)
-                        .count(),
-                    screenings_completed: completed(SessionKind::Screening).count(),
+                    collections_completed: of(K::Collection, S::Completed).count(),
+                    collections_in_progress: of(K::Collection, S::InProgress).count(),
+                    mvc_sessions_today: sessions.iter().filter(|s| s.kind == K::Mvc).count(),
+                    screenings_completed: of(K::Screening, S::Completed).count(),
                     vocab_decisions,
                     models: model_state(&user.arms, &models, &collected, date),
                     motion_tests: tests.len(),
