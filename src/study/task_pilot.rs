@@ -126,6 +126,36 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
                 Some(kinematics::wrap_pi(b.heading_rad - state.base.heading_rad));
         }
     }
+    if let Subgoal::ReachPoint {
+        point,
+        tool,
+        wrist_rad,
+        ..
+    } = subgoal
+    {
+        let j = &state.joints;
+        let wrist = [j.wrist_yaw_rad, j.wrist_pitch_rad, j.wrist_roll_rad];
+        let wrist_dofs = [Dof::WristYaw, Dof::WristPitch, Dof::WristRoll];
+        let wrist_set = (0..3)
+            .all(|k| (wrist_rad[k] - wrist[k]).abs() <= tolerance_for(subgoal, wrist_dofs[k]));
+        if let (true, Some(p_g)) = (wrist_set, tool.in_gripper(sim)) {
+            // the wrist is where the user wants it: they close the gap they see between the
+            // point and its target, with the wrist as it is (the plan's inverse kinematics
+            // takes the wrist at its target, and a wrist left 0.066 rad off put a lid 1.5 cm
+            // beside where the errors said it was)
+            let (lift, arm, lateral) = kinematics::arm_for_point(
+                &state.base,
+                wrist[0],
+                wrist[1],
+                wrist[2],
+                p_g,
+                nalgebra::Vector3::from(*point),
+            );
+            error[Dof::Lift.index()] = Some(lift - j.lift_m);
+            error[Dof::Arm.index()] = Some(arm - j.arm_m);
+            error[Dof::BaseLinear.index()] = Some(lateral);
+        }
+    }
     let mut goals: Vec<AxisGoal> = Dof::ALL
         .into_iter()
         .filter_map(|dof| {
@@ -379,6 +409,9 @@ pub struct TaskPilot {
     redrives: u32,
     /// Fresh starts so far, after a lost or missed object or a plan that did not do the task.
     regrasps: u32,
+    /// What the gripper held when the plan was made (a towel the wipe starts with): the plan
+    /// carries it until a release as if it had grasped it.
+    held_at_plan: Option<ObjectId>,
     /// When the last subgoal of the plan was done (s), while the task is not complete.
     plan_done_since_s: Option<f64>,
     /// Times the collision monitor stopped the base at the current subgoal.
@@ -408,6 +441,7 @@ impl TaskPilot {
             room: RoomUse::Idle,
             redrives: 0,
             regrasps: 0,
+            held_at_plan: sim.held_object(),
             plan_done_since_s: None,
             grasp_seen_open: false,
             grasp_stuck_since: None,
@@ -666,7 +700,7 @@ impl TaskPilot {
     /// The object the done part of the plan has the robot holding now: grasped, not yet
     /// released.
     fn should_hold(&self) -> Option<ObjectId> {
-        let mut held = None;
+        let mut held = self.held_at_plan;
         for g in &self.plan[..self.done.min(self.plan.len())] {
             match g {
                 Subgoal::Grasp { object } => held = *object,
@@ -726,9 +760,12 @@ impl TaskPilot {
         if !self.room_runs.is_empty() {
             return;
         }
-        let lost = self
-            .should_hold()
-            .filter(|&id| !matches!(sim.held(), Some(Held::Object { id: h, .. }) if h == id));
+        // the object the current release lets go of is not lost: it is put down (whether it
+        // lands where it should is the plan's end to judge, see `start_over_if_unfinished`)
+        let releasing = matches!(self.plan.get(self.done), Some(Subgoal::Release));
+        let lost = self.should_hold().filter(|&id| {
+            !releasing && !matches!(sim.held(), Some(Held::Object { id: h, .. }) if h == id)
+        });
         if lost.is_none() && !self.missed_grasp(now_s, sim) {
             return;
         }
@@ -742,6 +779,14 @@ impl TaskPilot {
         {
             // a drink spilled on the participant: the researcher ends the trial
             self.give_up(format!("the {} fell on the participant", id.name()));
+        } else if let Some(id) = lost
+            && !library::plan(self.task, sim)
+                .iter()
+                .any(|g| matches!(g, Subgoal::Grasp { object: Some(o) } if *o == id))
+        {
+            // the task's plan only carries it (the tablet is handed to the robot before the
+            // photo): nobody picks it up here
+            self.give_up(format!("the {} was dropped", id.name()));
         } else if self.may_start_over() {
             self.start_over(sim);
         } else if lost.is_some() {
@@ -797,7 +842,8 @@ impl TaskPilot {
         match self.plan_done_since_s {
             None => self.plan_done_since_s = Some(now_s),
             Some(t) if now_s - t >= UNFINISHED_AFTER_S => {
-                tracing::debug!(task = ?self.task, "plan done, task not complete");
+                tracing::debug!(task = ?self.task, objects = ?self.objects_at(sim),
+                    "plan done, task not complete");
                 if self.may_start_over() {
                     self.start_over(sim);
                 } else {
@@ -834,6 +880,18 @@ impl TaskPilot {
         }
     }
 
+    /// Where the task's objects lie (world, m), for the debug log.
+    fn objects_at(&self, sim: &SimRobot) -> Vec<(ObjectId, [f64; 3])> {
+        self.task
+            .objects()
+            .iter()
+            .filter_map(|&id| {
+                let t = sim.object_pose(id)?.translation.vector;
+                Some((id, [t.x, t.y, t.z]))
+            })
+            .collect()
+    }
+
     /// Fresh starts left in this trial (its callers already keep out of room-path plans, whose
     /// room runs a fresh plan would no longer match).
     fn may_start_over(&self) -> bool {
@@ -843,6 +901,7 @@ impl TaskPilot {
     /// A fresh plan of the task from the scene as it is now (at most [`MAX_REGRASPS`] a trial).
     fn start_over(&mut self, sim: &SimRobot) {
         self.plan = library::plan(self.task, sim);
+        self.held_at_plan = sim.held_object();
         self.done = 0;
         self.settled_since_s = None;
         self.plan_done_since_s = None;
@@ -921,10 +980,18 @@ impl TaskPilot {
                 let goals = goals_for(sub, sim);
                 let settled = goals.iter().all(|g| g.error.abs() <= g.tolerance)
                     && !matches!(sub, Subgoal::Grasp { .. } | Subgoal::Release);
-                if sub.reached(sim)
-                    || self.coarse_drive(self.done, sim)
+                let reached = sub.reached(sim);
+                let coarse = !reached && self.coarse_drive(self.done, sim);
+                if reached
+                    || coarse
                     || (settled && self.settled_since_s.is_some_and(|t| now_s - t >= SETTLE_S))
                 {
+                    let st = sim.state();
+                    let seen: Vec<_> = goals.iter().map(|g| (g.axis, g.error)).collect();
+                    tracing::debug!(at = self.done, subgoal = sub.kind(), reached, coarse,
+                        t_s = now_s, lift_m = st.joints.lift_m, arm_m = st.joints.arm_m,
+                        velocity = ?st.velocity, ?seen, objects = ?self.objects_at(sim),
+                        "subgoal done");
                     self.next_subgoal();
                     Vec::new()
                 } else {
@@ -1368,6 +1435,129 @@ mod tests {
         tp.done = grasp;
         tp.regrasp_if_lost(0.0, &holding_lid);
         assert_eq!(tp.progress().0, grasp);
+    }
+
+    #[test]
+    fn the_object_a_release_lets_go_of_is_put_down_not_lost() {
+        // the lid-on-cup plan's release, the gripper open and empty
+        let task = Task::new(TaskId::LidOnCup, 1);
+        let open = with_gripper(&task, 0.09);
+        let (mut tp, grasp) = grasp_pilot(&task, &open, ObjectId::Lid);
+        let release = tp
+            .plan
+            .iter()
+            .position(|g| matches!(g, Subgoal::Release))
+            .expect("the lid is released");
+        assert!(release > grasp + 1);
+        tp.done = release;
+        tp.regrasp_if_lost(0.0, &open);
+        assert_eq!(tp.progress().0, release, "letting go is no loss");
+        // carrying it over to the cup with the fingers empty is: it fell
+        tp.done = release - 1;
+        tp.regrasp_if_lost(0.0, &open);
+        assert_eq!(tp.progress().0, 0, "a fresh start");
+    }
+
+    #[test]
+    fn a_dropped_towel_is_picked_up_again_and_a_dropped_tablet_ends_the_trial() {
+        use crate::robot::home::{Placement, SIDE_TABLE_TOP_M};
+
+        // the wipe starts with the towel in the gripper: its plan has no grasp
+        let mut task = Task::new(TaskId::TowelWipeTable, 1);
+        let sim = task.start().expect("robot");
+        let pilot = || {
+            ScriptedPilot::new(
+                crate::signal::sim::SimControl::detached(),
+                crate::study::pilot::PilotConfig::default(),
+            )
+        };
+        let mut tp = TaskPilot::new(pilot(), &task, &sim);
+        assert!(!tp.plan.iter().any(|g| matches!(g, Subgoal::Grasp { .. })));
+        tp.done = 3;
+        tp.regrasp_if_lost(0.0, &sim);
+        assert_eq!(tp.progress().0, 3, "still held");
+        // a misdecoded opening dropped it on the table mid-wipe: a fresh plan picks it up
+        task.setup.held = None;
+        let on_table = Placement::on(3.0, 2.6, 0.0, SIDE_TABLE_TOP_M);
+        task.setup.places.push((ObjectId::SmallTowel, on_table));
+        let dropped = task.start().expect("robot");
+        tp.regrasp_if_lost(0.0, &dropped);
+        assert_eq!(tp.progress().0, 0, "a fresh start");
+        assert_eq!(tp.gave_up(), None);
+        let grasp = tp.plan.iter().position(
+            |g| matches!(g, Subgoal::Grasp { object: Some(o) } if *o == ObjectId::SmallTowel),
+        );
+        let first_wipe = tp.plan.iter().position(|g| {
+            matches!(
+                g,
+                Subgoal::ReachPoint {
+                    tool: Tool::Held(_),
+                    ..
+                }
+            )
+        });
+        assert!(grasp.is_some() && grasp < first_wipe, "{:?}", tp.plan);
+
+        // the tablet is handed over before the photo: dropped, nobody here picks it up
+        let mut task = Task::new(TaskId::AquariumPhoto, 1);
+        let sim = task.start().expect("robot");
+        let mut tp = TaskPilot::new(pilot(), &task, &sim);
+        tp.done = 1;
+        task.setup.held = None;
+        tp.regrasp_if_lost(0.0, &task.start().expect("robot"));
+        assert_eq!(tp.gave_up(), Some("the tablet was dropped"));
+    }
+
+    #[test]
+    fn a_reach_with_the_wrist_a_little_off_brings_the_point_itself_to_its_target() {
+        let (sim, reach) = reach_at(0.3, 0.0);
+        // the wrist pitched 0.06 rad off the reach's level one (within the user's 0.08 for it)
+        let mut cfg = SimConfig {
+            base: sim.state().base,
+            joints: sim.state().joints,
+            ..SimConfig::default()
+        };
+        cfg.joints.wrist_yaw_rad = 0.0;
+        cfg.joints.wrist_pitch_rad = 0.06;
+        cfg.joints.wrist_roll_rad = 0.0;
+        let tilted = SimRobot::with_config(&cfg).expect("robot");
+        let Subgoal::ReachPoint { point, tool, .. } = &reach else {
+            unreachable!()
+        };
+        // the joints moved by the errors the user acts on; where the point lands is read off
+        // the simulator's forward kinematics, not the inverse kinematics the errors came from
+        let landed = |error: &dyn Fn(Dof) -> f64| {
+            let mut moved = cfg.clone();
+            moved.joints.lift_m += error(Dof::Lift);
+            moved.joints.arm_m += error(Dof::Arm);
+            moved.base.x_m += error(Dof::BaseLinear);
+            let robot = SimRobot::with_config(&moved).expect("robot");
+            let at = tool.world(&robot).expect("the grasp centre");
+            (at - nalgebra::Vector3::from(*point)).norm()
+        };
+        let goals = goals_for(&reach, &tilted);
+        let seen = |dof| {
+            goals
+                .iter()
+                .find(|g| g.axis == dof)
+                .map_or(0.0, |g| g.error)
+        };
+        assert!(landed(&seen) < 0.001, "{} m off", landed(&seen));
+        // the plan's errors take the wrist at its target: they leave the point centimetres off
+        let planned = reach.error(&tilted);
+        let planned = |dof: Dof| planned[dof.index()].unwrap_or(0.0);
+        assert!(landed(&planned) > 0.005, "{} m off", landed(&planned));
+        // with the wrist outside the user's tolerance the plan's errors stand (it is turned
+        // first)
+        cfg.joints.wrist_pitch_rad += 0.1;
+        let far = SimRobot::with_config(&cfg).expect("robot");
+        let (goals, planned) = (goals_for(&reach, &far), reach.error(&far));
+        for g in goals
+            .iter()
+            .filter(|g| matches!(g.axis, Dof::Lift | Dof::Arm))
+        {
+            assert_eq!(Some(g.error), planned[g.axis.index()]);
+        }
     }
 
     #[test]

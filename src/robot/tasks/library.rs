@@ -363,9 +363,41 @@ pub fn plan(id: TaskId, sim: &SimRobot) -> Vec<Subgoal> {
             let bottom = Tool::Held([0.0, 0.0, 0.02]);
             let h = home::SIDE_TABLE_TOP_M + 0.012;
             let tool_g = Vector3::new(0.19 + 0.04, 0.0, 0.0);
-            let mut order: Vec<[f64; 2]> = home::TAPE_PIECES.to_vec();
+            // what is left to wipe (a fresh start after a dropped towel wipes on)
+            let wiped = sim.home().tapes_wiped;
+            let mut order: Vec<[f64; 2]> = (home::TAPE_PIECES.iter().zip(wiped))
+                .filter(|(_, w)| !w)
+                .map(|(t, _)| *t)
+                .collect();
             order.sort_by(|a, b| b[0].total_cmp(&a[0]).then(a[1].total_cmp(&b[1])));
-            let mut p = vec![pose(Some(0.75), Some(0.0), Some(DOWN), None)];
+            let mut p = Vec::new();
+            if sim.held_object() != Some(ObjectId::SmallTowel) {
+                // dropped (a misdecoded opening): the user picks it up from where it lies, from
+                // the north side as the wipe works
+                let towel = object_centre(sim, ObjectId::SmallTowel);
+                let top = towel + Vector3::new(0.0, 0.0, 0.02);
+                let arm_m = arm_from_north(towel.y);
+                p = top_grasp(
+                    top,
+                    Some(ObjectId::SmallTowel),
+                    EAST,
+                    arm_m,
+                    0.01,
+                    Some(0.3),
+                );
+                // and lifts it clear of the table where it is (the wipe's starting pose, lift
+                // at 0.75 m with the arm in, would press the towel onto the table from here:
+                // a replayed fresh start pushed the lift down against it for 390 s)
+                p.push(reach(
+                    top + Vector3::new(0.0, 0.0, 0.1),
+                    Tool::Fingertips,
+                    DOWN,
+                    0.03,
+                    Purpose::Reach,
+                ));
+            } else {
+                p.push(pose(Some(0.75), Some(0.0), Some(DOWN), None));
+            }
             for t in order {
                 let pt = Vector3::new(t[0], t[1], h);
                 let (b, _) = approach(EAST, arm_from_north(t[1]), DOWN, tool_g, pt);
