@@ -99,7 +99,9 @@ const SQUARED_UP_RAD: f64 = 0.05;
 /// Seconds with nothing outside tolerance before the pilot calls a subgoal done.
 const SETTLE_S: f64 = 0.5;
 
-/// The pilot's goals for one subgoal now, largest (relative to its tolerance) first.
+/// The pilot's goals for one subgoal now, largest (relative to its tolerance) first: the
+/// plan's errors as the user reads them off the scene (near a precise pose they square up; at
+/// a reach with the wrist set they close the gap between the point and its target as it is).
 pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
     let state = sim.state();
     let mut error = subgoal.error(sim);
