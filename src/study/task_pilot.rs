@@ -15,6 +15,7 @@ use crate::autonomy::assist::{AlignState, NavState};
 use crate::autonomy::navigate::RoomGoals;
 use crate::control::{Mode, ModeMapping};
 use crate::robot::grasp::Held;
+use crate::robot::tasks::plan::reach_errors;
 use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, TaskId, Tool, library};
 use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
 
@@ -140,21 +141,15 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
         let wrist_dofs = [Dof::WristYaw, Dof::WristPitch, Dof::WristRoll];
         let wrist_set = (0..3)
             .all(|k| (wrist_rad[k] - wrist[k]).abs() <= tolerance_for(subgoal, wrist_dofs[k]));
-        if let (true, Some(p_g)) = (wrist_set, tool.in_gripper(sim)) {
-            // the wrist is where the user wants it: they close the gap they see between the
-            // point and its target, with the wrist as it is (the plan's inverse kinematics
-            // takes the wrist at its target, and a wrist left 0.066 rad off put a lid 1.5 cm
-            // beside where the errors said it was)
-            let (lift, arm, lateral) = kinematics::arm_for_point(
-                &state.base,
-                wrist[0],
-                wrist[1],
-                wrist[2],
-                p_g,
-                nalgebra::Vector3::from(*point),
-            );
-            error[Dof::Lift.index()] = Some(lift - j.lift_m);
-            error[Dof::Arm.index()] = Some(arm - j.arm_m);
+        // the wrist is where the user wants it: they close the gap they see between the point
+        // and its target, with the wrist as it is (the plan's inverse kinematics takes the
+        // wrist at its target, and a wrist left 0.066 rad off put a lid 1.5 cm beside where
+        // the errors said it was)
+        if let (true, Some([lift, arm, lateral])) =
+            (wrist_set, reach_errors(sim, point, tool, wrist))
+        {
+            error[Dof::Lift.index()] = Some(lift);
+            error[Dof::Arm.index()] = Some(arm);
             error[Dof::BaseLinear.index()] = Some(lateral);
         }
     }
@@ -776,13 +771,14 @@ impl TaskPilot {
             .map(|p| p.translation.vector);
         tracing::debug!(lost = ?lost, at = self.done, lies_at = ?lies_at, base = ?sim.state().base,
             "object lost or grasp missed");
+        let fresh = library::plan(self.task, sim);
         if let (Some(id), Some(p)) = (lost, lies_at)
             && on_the_user(&p)
         {
             // a drink spilled on the participant: the researcher ends the trial
             self.give_up(format!("the {} fell on the participant", id.name()));
         } else if let Some(id) = lost
-            && !library::plan(self.task, sim)
+            && !fresh
                 .iter()
                 .any(|g| matches!(g, Subgoal::Grasp { object: Some(o) } if *o == id))
         {
@@ -790,7 +786,7 @@ impl TaskPilot {
             // photo): nobody picks it up here
             self.give_up(format!("the {} was dropped", id.name()));
         } else if self.may_start_over() {
-            self.start_over(sim);
+            self.start_over(fresh, sim);
         } else if lost.is_some() {
             self.give_up(format!(
                 "the object was lost again after {MAX_REGRASPS} fresh starts"
@@ -847,7 +843,7 @@ impl TaskPilot {
                 tracing::debug!(task = ?self.task, objects = ?self.objects_at(sim),
                     "plan done, task not complete");
                 if self.may_start_over() {
-                    self.start_over(sim);
+                    self.start_over(library::plan(self.task, sim), sim);
                 } else {
                     self.give_up(format!(
                         "the task was not done after {MAX_REGRASPS} fresh starts"
@@ -900,9 +896,10 @@ impl TaskPilot {
         self.regrasps < MAX_REGRASPS
     }
 
-    /// A fresh plan of the task from the scene as it is now (at most [`MAX_REGRASPS`] a trial).
-    fn start_over(&mut self, sim: &SimRobot) {
-        self.plan = library::plan(self.task, sim);
+    /// Starts over with `plan`, the task planned afresh from the scene as it is now (at most
+    /// [`MAX_REGRASPS`] a trial).
+    fn start_over(&mut self, plan: Vec<Subgoal>, sim: &SimRobot) {
+        self.plan = plan;
         self.held_at_plan = sim.held_object();
         self.done = 0;
         self.settled_since_s = None;
@@ -989,11 +986,11 @@ impl TaskPilot {
                     || (settled && self.settled_since_s.is_some_and(|t| now_s - t >= SETTLE_S))
                 {
                     let st = sim.state();
-                    let seen: Vec<_> = goals.iter().map(|g| (g.axis, g.error)).collect();
                     tracing::debug!(at = self.done, subgoal = sub.kind(), reached, coarse,
                         t_s = now_s, lift_m = st.joints.lift_m, arm_m = st.joints.arm_m,
-                        velocity = ?st.velocity, ?seen, objects = ?self.objects_at(sim),
-                        "subgoal done");
+                        velocity = ?st.velocity,
+                        seen = ?goals.iter().map(|g| (g.axis, g.error)).collect::<Vec<_>>(),
+                        objects = ?self.objects_at(sim), "subgoal done");
                     self.next_subgoal();
                     Vec::new()
                 } else {

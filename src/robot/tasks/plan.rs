@@ -292,17 +292,9 @@ impl Subgoal {
                 set(Dof::WristYaw, Some(wrist_rad[0]), j.wrist_yaw_rad);
                 set(Dof::WristPitch, Some(wrist_rad[1]), j.wrist_pitch_rad);
                 set(Dof::WristRoll, Some(wrist_rad[2]), j.wrist_roll_rad);
-                if let Some(p_g) = tool.in_gripper(sim) {
-                    let (lift, arm, lateral) = kinematics::arm_for_point(
-                        &st.base,
-                        wrist_rad[0],
-                        wrist_rad[1],
-                        wrist_rad[2],
-                        p_g,
-                        Vector3::from(*point),
-                    );
-                    set(Dof::Lift, Some(lift), j.lift_m);
-                    set(Dof::Arm, Some(arm), j.arm_m);
+                if let Some([lift, arm, lateral]) = reach_errors(sim, point, tool, *wrist_rad) {
+                    set(Dof::Lift, Some(lift), 0.0);
+                    set(Dof::Arm, Some(arm), 0.0);
                     set(Dof::BaseLinear, Some(lateral), 0.0);
                 }
             }
@@ -462,4 +454,21 @@ pub fn follow_plan(
         subgoals_done: progress.done,
         collisions: sim.state().collisions,
     }
+}
+
+/// A reach's lift, arm and along-heading errors (m, target minus current) with the wrist at
+/// `wrist_rad` (yaw, pitch, roll): inverse kinematics at the current base. `None` when the
+/// tool is not on the gripper (a held tool with nothing held).
+pub fn reach_errors(
+    sim: &SimRobot,
+    point: &[f64; 3],
+    tool: &Tool,
+    wrist_rad: [f64; 3],
+) -> Option<[f64; 3]> {
+    let st = sim.state();
+    let [yaw, pitch, roll] = wrist_rad;
+    let p_g = tool.in_gripper(sim)?;
+    let (lift, arm, lateral) =
+        kinematics::arm_for_point(&st.base, yaw, pitch, roll, p_g, Vector3::from(*point));
+    Some([lift - st.joints.lift_m, arm - st.joints.arm_m, lateral])
 }

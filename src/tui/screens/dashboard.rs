@@ -220,7 +220,6 @@ impl DashboardScreen {
                     .chain(of(K::TargetedRecollection, S::Completed))
                     .map(|s| s.id)
                     .collect();
-
                 self.today = Some(Today {
                     user: user.id.clone(),
                     date: date.to_string(),
