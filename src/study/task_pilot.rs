@@ -129,24 +129,13 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
                 Some(kinematics::wrap_pi(b.heading_rad - state.base.heading_rad));
         }
     }
-    if let Subgoal::ReachPoint {
-        point,
-        tool,
-        wrist_rad,
-        ..
-    } = subgoal
-    {
-        let j = &state.joints;
-        let wrist = [j.wrist_yaw_rad, j.wrist_pitch_rad, j.wrist_roll_rad];
-        let wrist_dofs = [Dof::WristYaw, Dof::WristPitch, Dof::WristRoll];
-        let wrist_set = (0..3)
-            .all(|k| (wrist_rad[k] - wrist[k]).abs() <= tolerance_for(subgoal, wrist_dofs[k]));
+    if let Subgoal::ReachPoint { point, tool, .. } = subgoal {
         // the wrist is where the user wants it: they close the gap they see between the point
         // and its target, with the wrist as it is (the plan's inverse kinematics takes the
         // wrist at its target, and a wrist left 0.066 rad off put a lid 1.5 cm beside where
         // the errors said it was)
-        if let (true, Some([lift, arm, lateral])) =
-            (wrist_set, reach_errors(sim, point, tool, wrist))
+        if let Some([lift, arm, lateral]) =
+            wrist_set(subgoal, sim).and_then(|wrist| reach_errors(sim, point, tool, wrist))
         {
             error[Dof::Lift.index()] = Some(lift);
             error[Dof::Arm.index()] = Some(arm);
@@ -166,6 +155,20 @@ pub fn goals_for(subgoal: &Subgoal, sim: &SimRobot) -> Vec<AxisGoal> {
         .collect();
     goals.sort_by(|a, b| (b.error.abs() / b.tolerance).total_cmp(&(a.error.abs() / a.tolerance)));
     goals
+}
+
+/// The wrist (yaw, pitch, roll) as it is, when a reach has it within the user's tolerance of
+/// the reach's: from then on the user aims the point with the wrist as it is.
+fn wrist_set(subgoal: &Subgoal, sim: &SimRobot) -> Option<[f64; 3]> {
+    let Subgoal::ReachPoint { wrist_rad, .. } = subgoal else {
+        return None;
+    };
+    let j = &sim.state().joints;
+    let wrist = [j.wrist_yaw_rad, j.wrist_pitch_rad, j.wrist_roll_rad];
+    let dofs = [Dof::WristYaw, Dof::WristPitch, Dof::WristRoll];
+    (0..3)
+        .all(|k| (wrist_rad[k] - wrist[k]).abs() <= tolerance_for(subgoal, dofs[k]))
+        .then_some(wrist)
 }
 
 /// How far inside the arm's travel (m) the user re-drives the base for when a reach is out of
@@ -243,6 +246,10 @@ const TURNED_OFF_RAD: f64 = 0.1;
 /// turn back in place. Otherwise the drive before ended a few centimetres off sideways, and the
 /// base only corrects along its heading: pull the arm in, back off to [`REDRIVE_BACK_M`] behind
 /// the pose where the point is 4 cm inside the arm's travel, and drive to that pose straight.
+/// The arm's travel is judged with the wrist as the user aims with it ([`wrist_set`]): a wrist
+/// set a little off asks a few millimetres more or less of the arm than the plan's (a replayed
+/// cup trial pressed the arm against its 0.52 m end at the user's mouth for 470 s, the reach
+/// "in travel" at the plan's wrist and 7 mm beyond it at the wrist as it was).
 /// `None` when the reach is within the arm's travel from a base at (about) the plan's heading.
 fn redrive(
     subgoal: &Subgoal,
@@ -263,7 +270,7 @@ fn redrive(
     let p_g = tool.in_gripper(sim)?;
     let base = sim.state().base;
     let target = nalgebra::Vector3::from(*point);
-    let [yaw, pitch, roll] = *wrist_rad;
+    let [yaw, pitch, roll] = wrist_set(subgoal, sim).unwrap_or(*wrist_rad);
     let arm_at =
         |b: &kinematics::BasePose| kinematics::arm_for_point(b, yaw, pitch, roll, p_g, target).1;
     let in_travel = |arm: f64| (lo - REACH_AXIS_TOL_M..=hi + REACH_AXIS_TOL_M).contains(&arm);
@@ -304,6 +311,92 @@ fn redrive(
         Subgoal::DriveTo(back),
         Subgoal::DriveTo(BaseTarget::precise(b)),
     ])
+}
+
+/// Spare arm travel (m) a held object's reach is re-aimed for: within this of either end of the
+/// arm's travel from the pose the plan drives to, the user drives elsewhere (see
+/// [`retarget_for_held`]).
+const RETARGET_SPARE_M: f64 = 0.015;
+/// The arm travel (m) a re-aimed drive leaves at the near end: the plan's own margin at the user's
+/// face (it reaches the mouth with the arm out 0.50 of 0.52 m). More would take the base into
+/// the LiDAR monitor's stop zone there.
+const RETARGET_MARGIN_M: f64 = 0.02;
+/// Legs within this angle (rad) of the heading count as driven straight along it.
+const STRAIGHT_LEG_RAD: f64 = 0.1;
+
+/// What a user does once the object is in the gripper and sits in it differently from how the
+/// plan assumed (the cup a few centimetres deeper or further out): the next reach with it, from
+/// the pose the plan drives to first, would need the arm out beyond its travel (or less than
+/// none), and a re-drive there costs the arm's retraction, a back-off and a second approach
+/// (15–25 s in replayed cup trials). Looking at the gripper, the user drives to where the reach
+/// fits instead: the precise drive before the next held-object reach (at or after `from`) is
+/// moved to where the reach needs the arm [`RETARGET_MARGIN_M`] inside its travel, heading
+/// kept, and so is the leg before it when that one runs straight into it along the heading, so
+/// the approach stays straight. Nothing changes when the reach keeps [`RETARGET_SPARE_M`] of
+/// travel at both ends, when a grasp or release comes first, or when nothing is held. Returns
+/// the base shift (m, world x and y) when there was one.
+fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Option<[f64; 2]> {
+    let r = from
+        + plan[from..].iter().position(|g| {
+            matches!(
+                g,
+                Subgoal::ReachPoint {
+                    tool: Tool::Held(_),
+                    ..
+                } | Subgoal::Grasp { .. }
+                    | Subgoal::Release
+            )
+        })?;
+    let Subgoal::ReachPoint {
+        point,
+        tool,
+        wrist_rad: [yaw, pitch, roll],
+        ..
+    } = plan[r]
+    else {
+        return None;
+    };
+    let d = r.checked_sub(1).filter(|&d| d >= from)?;
+    let Subgoal::DriveTo(b) = plan[d] else {
+        return None;
+    };
+    if !b.is_precise() {
+        return None;
+    }
+    let (lo, hi) = Dof::Arm.limits().range?;
+    let p_g = tool.in_gripper(sim)?;
+    let target = nalgebra::Vector3::from(point);
+    let at = kinematics::BasePose::new(b.x_m, b.y_m, b.heading_rad);
+    let arm_m = kinematics::arm_for_point(&at, yaw, pitch, roll, p_g, target).1;
+    if (lo + RETARGET_SPARE_M..=hi - RETARGET_SPARE_M).contains(&arm_m) {
+        return None;
+    }
+    let arm_to = arm_m.clamp(lo + RETARGET_MARGIN_M, hi - RETARGET_MARGIN_M);
+    let to = kinematics::base_for_point(b.heading_rad, arm_to, yaw, pitch, roll, p_g, target);
+    let shift = [to.x_m - b.x_m, to.y_m - b.y_m];
+    tracing::debug!(
+        arm_m,
+        arm_to,
+        ?shift,
+        "a held object's reach re-aimed: the drive moved"
+    );
+    if let Some(Subgoal::DriveTo(prev)) = d
+        .checked_sub(1)
+        .filter(|&p| p >= from)
+        .map(|p| &mut plan[p])
+    {
+        let (dx, dy) = (b.x_m - prev.x_m, b.y_m - prev.y_m);
+        let leg_rad = dy.atan2(dx);
+        if kinematics::wrap_pi(leg_rad - b.heading_rad).abs() <= STRAIGHT_LEG_RAD {
+            prev.x_m += shift[0];
+            prev.y_m += shift[1];
+        }
+    }
+    if let Subgoal::DriveTo(b) = &mut plan[d] {
+        b.x_m = to.x_m;
+        b.y_m = to.y_m;
+    }
+    Some(shift)
 }
 
 /// What the user says to name an object: the everyday word first, then a more specific phrase
@@ -404,6 +497,9 @@ pub struct TaskPilot {
     room: RoomUse,
     /// Re-drives for reaches out of the arm's travel so far.
     redrives: u32,
+    /// The drive to the next reach with the held object is still to be looked at (since the
+    /// plan was made or the last grasp; [`retarget_for_held`]).
+    retarget_due: bool,
     /// Fresh starts so far, after a lost or missed object or a plan that did not do the task.
     regrasps: u32,
     /// What the gripper held when the plan was made (a towel the wipe starts with): the plan
@@ -437,6 +533,7 @@ impl TaskPilot {
             room_runs: Vec::new(),
             room: RoomUse::Idle,
             redrives: 0,
+            retarget_due: true,
             regrasps: 0,
             held_at_plan: sim.held_object(),
             plan_done_since_s: None,
@@ -650,6 +747,19 @@ impl TaskPilot {
                 }
             },
         }
+    }
+
+    /// At the first drive with the object in the gripper (it has settled there after the lift),
+    /// aims the drive to the next reach with it at where that reach fits.
+    fn retarget_held_reach(&mut self, sim: &SimRobot) {
+        if !self.retarget_due
+            || sim.held_object().is_none()
+            || !matches!(self.plan.get(self.done), Some(Subgoal::DriveTo(_)))
+        {
+            return;
+        }
+        self.retarget_due = false;
+        retarget_for_held(&mut self.plan, self.done, sim);
     }
 
     /// Puts a re-drive before the current reach when it is out of the arm's travel, or when the
@@ -905,6 +1015,7 @@ impl TaskPilot {
         self.settled_since_s = None;
         self.plan_done_since_s = None;
         self.redrives = 0;
+        self.retarget_due = true;
         self.grasp_seen_open = false;
         self.grasp_stuck_since = None;
         self.monitor_stops = 0;
@@ -914,6 +1025,9 @@ impl TaskPilot {
 
     /// The current subgoal is done (or given up): on to the next.
     fn next_subgoal(&mut self) {
+        if matches!(self.plan.get(self.done), Some(Subgoal::Grasp { .. })) {
+            self.retarget_due = true;
+        }
         self.done += 1;
         self.settled_since_s = None;
         self.monitor_stops = 0;
@@ -970,6 +1084,7 @@ impl TaskPilot {
             self.give_up_if_fallen(sim);
             self.regrasp_if_lost(now_s, sim);
             self.start_over_if_unfinished(now_s, sim);
+            self.retarget_held_reach(sim);
             self.redrive_if_out_of_reach(sim, monitor_stop);
             self.skip_blocked_waypoint(monitor_stop);
         }
@@ -1082,6 +1197,127 @@ mod tests {
         assert!((b.x_m - back.x_m - REDRIVE_BACK_M).abs() < 1e-12);
         assert!((b.y_m - back.y_m).abs() < 1e-12);
         assert_eq!(back.heading_rad, 0.0);
+    }
+
+    #[test]
+    fn the_drive_to_a_held_cups_reach_is_re_aimed_where_the_reach_fits() {
+        use crate::robot::home::USER_MOUTH;
+        use std::f64::consts::FRAC_PI_2;
+
+        let sim = SimRobot::with_config(&SimConfig {
+            held: Some(ObjectId::Cup),
+            ..SimConfig::default()
+        })
+        .expect("robot");
+        let p_g = Tool::STRAW_TIP.in_gripper(&sim).expect("the cup is held");
+        let mouth = nalgebra::Vector3::from(USER_MOUTH);
+        let south = -FRAC_PI_2;
+        let drive = |x_m: f64, y_m: f64, tol_m: f64| {
+            Subgoal::DriveTo(BaseTarget {
+                x_m,
+                y_m,
+                heading_rad: south,
+                tol_m,
+                tol_rad: 0.01,
+            })
+        };
+        // the plan's approach to the mouth: west along y = b + 0.4, then 0.4 m south into b
+        let plan_for = |arm_m: f64| {
+            let b = kinematics::base_for_point(south, arm_m, 0.0, 0.0, 0.0, p_g, mouth);
+            vec![
+                drive(b.x_m + 0.5, b.y_m + 0.4, 0.03),
+                drive(b.x_m, b.y_m + 0.4, 0.03),
+                drive(b.x_m, b.y_m, 0.01),
+                Subgoal::ReachPoint {
+                    point: USER_MOUTH,
+                    tool: Tool::STRAW_TIP,
+                    tol_m: 0.01,
+                    wrist_rad: [0.0; 3],
+                    purpose: Purpose::Reach,
+                },
+            ]
+        };
+        let reach_arm_m = |plan: &[Subgoal]| {
+            let Subgoal::DriveTo(b) = plan[2] else {
+                unreachable!()
+            };
+            let at = BasePose::new(b.x_m, b.y_m, b.heading_rad);
+            kinematics::arm_for_point(&at, 0.0, 0.0, 0.0, p_g, mouth).1
+        };
+        let xy = |g: &Subgoal| match g {
+            Subgoal::DriveTo(b) => [b.x_m, b.y_m],
+            _ => unreachable!(),
+        };
+
+        // the cup sits so that the reach needs 4 cm beyond the arm's 0.52 m
+        let mut plan = plan_for(0.56);
+        let before = plan.clone();
+        let shift = retarget_for_held(&mut plan, 0, &sim).expect("re-aimed");
+        assert!((reach_arm_m(&plan) - (0.52 - RETARGET_MARGIN_M)).abs() < 1e-9);
+        assert!((shift[0].hypot(shift[1]) - 0.06).abs() < 1e-9, "{shift:?}");
+        // the last leg still runs straight south into it; the leg before keeps its start
+        let (leg, pose) = (xy(&plan[1]), xy(&plan[2]));
+        assert!((leg[0] - pose[0]).abs() < 1e-9 && (leg[1] - pose[1] - 0.4).abs() < 1e-9);
+        assert_eq!(xy(&plan[0]), xy(&before[0]));
+        assert_eq!(plan[3], before[3]);
+        // a cup that leaves the reach its travel: nothing moves
+        let mut plan = plan_for(0.49);
+        let before = plan.clone();
+        assert_eq!(retarget_for_held(&mut plan, 0, &sim), None);
+        assert_eq!(plan, before);
+        // a grasp before the next held reach: that reach is another grasp's
+        let mut plan = plan_for(0.56);
+        plan.insert(3, Subgoal::Grasp { object: None });
+        assert_eq!(retarget_for_held(&mut plan, 0, &sim), None);
+        // nothing held: no straw tip to aim
+        let empty = SimRobot::with_config(&SimConfig::default()).expect("robot");
+        assert_eq!(retarget_for_held(&mut plan_for(0.56), 0, &empty), None);
+    }
+
+    #[test]
+    fn the_arms_travel_is_judged_with_the_wrist_as_the_user_aims_with_it() {
+        // a point 14 cm above the grasp centre (a straw tip), 5 mm short of the arm's end
+        // plus the user's 1.2 cm with the reach's level wrist
+        let (sim, mut reach) = reach_at(0.525, 0.0);
+        let Subgoal::ReachPoint { point, tool, .. } = &mut reach else {
+            unreachable!()
+        };
+        *tool = Tool::Gripper([kinematics::GRASP_CENTRE_X_M, 0.0, 0.14]);
+        let (point, p_g) = (
+            nalgebra::Vector3::from(*point),
+            tool.in_gripper(&sim).unwrap(),
+        );
+        assert!(redrive(&reach, 0.0, TURNED_OFF_RAD, &sim).is_none());
+        let arm_from =
+            |b: &BasePose, pitch: f64| kinematics::arm_for_point(b, 0.0, pitch, 0.0, p_g, point).1;
+        let base = sim.state().base;
+        // pitched 0.07 rad (within the user's 0.08) the way that asks more of the arm
+        let pitch = if arm_from(&base, 0.07) > arm_from(&base, -0.07) {
+            0.07
+        } else {
+            -0.07
+        };
+        assert!(arm_from(&base, pitch) > 0.52 + REACH_AXIS_TOL_M);
+        let mut cfg = SimConfig {
+            base,
+            joints: sim.state().joints,
+            ..SimConfig::default()
+        };
+        cfg.joints.wrist_yaw_rad = 0.0;
+        cfg.joints.wrist_pitch_rad = pitch;
+        cfg.joints.wrist_roll_rad = 0.0;
+        let pitched = SimRobot::with_config(&cfg).expect("robot");
+        let steps = redrive(&reach, 0.0, TURNED_OFF_RAD, &pitched).expect("beyond as aimed");
+        // the re-driven pose leaves the arm 4 cm inside its travel with the wrist as it is
+        let Some(Subgoal::DriveTo(b)) = steps.last() else {
+            panic!("{steps:?}")
+        };
+        let arm = arm_from(&BasePose::new(b.x_m, b.y_m, b.heading_rad), pitch);
+        assert!((arm - (0.52 - REDRIVE_MARGIN_M)).abs() < 1e-9, "{arm}");
+        // pitched beyond the user's tolerance the reach's wrist counts (it is yet to be set)
+        cfg.joints.wrist_pitch_rad = 2.0 * pitch;
+        let far_off = SimRobot::with_config(&cfg).expect("robot");
+        assert!(redrive(&reach, 0.0, TURNED_OFF_RAD, &far_off).is_none());
     }
 
     #[test]

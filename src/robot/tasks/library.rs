@@ -185,6 +185,67 @@ fn approach(
     (b, lift)
 }
 
+/// The gap (m) a base pose for a grasp keeps between its footprint and the furniture and walls
+/// the LiDAR sees. The collision monitor's zone is the footprint 2 cm wider each side; a drive
+/// along the heading a gesture pulse (up to 0.05 rad) off it swings the zone's front corner
+/// another 8 mm sideways; and the user ends a precise drive up to a few centimetres to its side
+/// (the arm takes that up). 6 cm leaves 3.2 cm of that: a replayed cup trial whose plan kept 4.7
+/// cm ended its drive 2.2 cm towards the table, turned 0.037 rad to it, and was stopped, backed
+/// off and stopped again there for 500 s.
+const APPROACH_CLEARANCE_M: f64 = 0.06;
+/// The most a grasp's arm is extended to keep [`APPROACH_CLEARANCE_M`] (of its 0.52 m).
+const APPROACH_ARM_MAX_M: f64 = 0.48;
+
+/// The smallest gap (m, in the LiDAR's plane) between the base's footprint at `b` and the
+/// static boxes that reach that plane, measured from points 2 cm apart along the outline.
+fn footprint_clearance_m(b: &BasePose) -> f64 {
+    use kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M, LIDAR_Z_M};
+    let mut outline = Vec::new();
+    let (len, w) = (BASE_X_MAX_M - BASE_X_MIN_M, 2.0 * BASE_HALF_WIDTH_M);
+    for k in 0..=(len / 0.02).ceil() as usize {
+        let x = (BASE_X_MIN_M + k as f64 * 0.02).min(BASE_X_MAX_M);
+        outline.extend([(x, -BASE_HALF_WIDTH_M), (x, BASE_HALF_WIDTH_M)]);
+    }
+    for k in 0..=(w / 0.02).ceil() as usize {
+        let y = (-BASE_HALF_WIDTH_M + k as f64 * 0.02).min(BASE_HALF_WIDTH_M);
+        outline.extend([(BASE_X_MIN_M, y), (BASE_X_MAX_M, y)]);
+    }
+    let boxes = home::STATIC_BOXES
+        .iter()
+        .filter(|sb| sb.aabb.min[2] <= LIDAR_Z_M && LIDAR_Z_M <= sb.aabb.max[2]);
+    let mut gap = f64::INFINITY;
+    for sb in boxes {
+        for &(x, y) in &outline {
+            let p = b.to_world(Vector3::new(x, y, 0.0));
+            let dx = (sb.aabb.min[0] - p.x).max(p.x - sb.aabb.max[0]).max(0.0);
+            let dy = (sb.aabb.min[1] - p.y).max(p.y - sb.aabb.max[1]).max(0.0);
+            gap = gap.min(dx.hypot(dy));
+        }
+    }
+    gap
+}
+
+/// [`approach`] with the arm extended from `arm_m` in 5 mm steps (up to
+/// [`APPROACH_ARM_MAX_M`]) until the base keeps [`APPROACH_CLEARANCE_M`] from the furniture;
+/// as planned when no extension does.
+fn clear_approach(
+    heading: f64,
+    arm_m: f64,
+    wrist: [f64; 3],
+    p_g: Vector3<f64>,
+    point: Vector3<f64>,
+) -> (BasePose, f64) {
+    let mut arm = arm_m;
+    while arm <= APPROACH_ARM_MAX_M + 1e-9 {
+        let (b, lift) = approach(heading, arm, wrist, p_g, point);
+        if footprint_clearance_m(&b) >= APPROACH_CLEARANCE_M {
+            return (b, lift);
+        }
+        arm += 0.005;
+    }
+    approach(heading, arm_m, wrist, p_g, point)
+}
+
 fn object_centre(sim: &SimRobot, id: ObjectId) -> Vector3<f64> {
     sim.object_pose(id)
         .map(|p| p.translation.vector)
@@ -204,7 +265,7 @@ fn side_grasp(
     back_m: Option<f64>,
 ) -> Vec<Subgoal> {
     let c = object_centre(sim, id);
-    let (b, lift) = approach(heading, arm_m, OUT, grasp_g(), c);
+    let (b, lift) = clear_approach(heading, arm_m, OUT, grasp_g(), c);
     let mut p = vec![pose(Some(lift + 0.02), Some(0.0), Some(OUT), Some(OPEN_M))];
     p.extend(back_m.map(|m| behind(&b, m)));
     p.extend([
@@ -226,7 +287,7 @@ fn top_grasp(
 ) -> Vec<Subgoal> {
     let tip = Vector3::new(FINGER_END_M, 0.0, 0.0);
     let target = top - Vector3::new(0.0, 0.0, below_m);
-    let (b, lift) = approach(heading, arm_m, DOWN, tip, target);
+    let (b, lift) = clear_approach(heading, arm_m, DOWN, tip, target);
     let mut p = vec![pose(Some(lift + 0.1), Some(0.0), Some(DOWN), Some(OPEN_M))];
     p.extend(back_m.map(|m| behind(&b, m)));
     p.extend([
@@ -555,4 +616,51 @@ pub fn plan(id: TaskId, sim: &SimRobot) -> Vec<Subgoal> {
 fn sim_base(sim: &SimRobot) -> BasePose {
     use crate::robot::Robot;
     sim.state().base
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_footprint_clearance_is_the_gap_to_the_nearest_furniture_face() {
+        // facing south east of the side table (east face x = 3.4 m): the footprint's west
+        // side is 0.165 m from the centre, beside the table's y span
+        let b = BasePose::new(3.59, 2.65, SOUTH);
+        assert!((footprint_clearance_m(&b) - 0.025).abs() < 1e-9);
+        // on the open floor south-east of it the nearest box is the side table's south-east
+        // corner (3.4, 2.25), seen from the footprint's back-west corner (3.835, 1.75)
+        let open = BasePose::new(4.0, 1.5, SOUTH);
+        let corner = (4.0f64 - 0.165 - 3.4).hypot(2.25 - (1.5 + 0.25));
+        assert!((footprint_clearance_m(&open) - corner).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_cup_grasp_keeps_the_base_clear_of_the_table_wherever_the_cup_stands() {
+        let mut extended = 0;
+        for seed in 1..=60 {
+            let sim = SimRobot::with_config(&setup(TaskId::DrinkFromCup, seed)).expect("robot");
+            let p = plan(TaskId::DrinkFromCup, &sim);
+            let b = first_precise(&p);
+            assert!(
+                footprint_clearance_m(&b) >= APPROACH_CLEARANCE_M - 1e-9,
+                "seed {seed}: {b:?}"
+            );
+            let c = object_centre(&sim, ObjectId::Cup);
+            let (as_planned, _) = approach(SOUTH, 0.4, OUT, grasp_g(), c);
+            if footprint_clearance_m(&as_planned) < APPROACH_CLEARANCE_M {
+                extended += 1;
+                // the arm was extended: the base moved east, the heading kept
+                assert!(
+                    b.x_m > as_planned.x_m && b.heading_rad == SOUTH,
+                    "seed {seed}"
+                );
+            } else {
+                assert_eq!(b, as_planned, "seed {seed}");
+            }
+        }
+        // the replayed trial that was held beside the table (seed 26, 4.7 cm) is one of them,
+        // and most cups stand far enough in for the plan's 0.4 m
+        assert!((1..30).contains(&extended), "{extended}");
+    }
 }
