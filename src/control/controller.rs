@@ -15,6 +15,12 @@
 //!   gestures; Rest on every arm while a command is still running stops at once; two arms driving
 //!   one axis in opposite directions drive neither. After any stop, motion resumes only once
 //!   every arm has decided Rest, so a gesture still held does not lurch the robot.
+//! - **Release guard**: a gripper-open starts only once its gesture has been decided for the
+//!   chord's hold (`mode_switch_hold_ms`) without the chord forming. The chord's two wrist
+//!   extensions are seldom decided in the same stride, and in a mode where one of them opens the
+//!   gripper the arm that comes first (or lets go last) would open the fingers for a slot — 5 mm,
+//!   enough to drop the lid; in replayed simulated trials about half the dropped objects fell
+//!   that way. The other motions start at once: only letting go cannot be undone.
 //! - **Switching time** is the time from the last motion command before a switch to the first
 //!   motion command after it (the whole cost of changing mode, chord and re-aiming included);
 //!   consecutive switches with no command between count once.
@@ -156,6 +162,8 @@ pub struct Controller {
     running_until_ms: Option<f64>,
     chord_since_ms: Option<f64>,
     chord_latched: bool,
+    /// Since when a gesture that opens the gripper has been decided, without the chord.
+    open_since_ms: Option<f64>,
     last_command_ms: Option<f64>,
     switch_pending_since_ms: Option<f64>,
     stats: SwitchStats,
@@ -200,6 +208,7 @@ impl Controller {
             running_until_ms: None,
             chord_since_ms: None,
             chord_latched: false,
+            open_since_ms: None,
             last_command_ms: None,
             switch_pending_since_ms: None,
             stats: SwitchStats::default(),
@@ -259,6 +268,7 @@ impl Controller {
     ) {
         let from = self.mode;
         self.mode = to;
+        self.open_since_ms = None;
         self.stats.mode_switches += 1;
         if self.switch_pending_since_ms.is_none() {
             self.switch_pending_since_ms =
@@ -334,6 +344,9 @@ impl Controller {
                 .map_or(Gesture::Rest, |d| d.gesture)
         };
         let all_rest = self.arms.iter().all(|&a| gesture(a) == Gesture::Rest);
+        if self.safety != SafetyState::Live {
+            self.open_since_ms = None;
+        }
         match self.safety {
             SafetyState::Halted | SafetyState::GestureControlOff => return out,
             SafetyState::Watchdog | SafetyState::WaitingForRest => {
@@ -353,6 +366,7 @@ impl Controller {
                 .iter()
                 .all(|&a| gesture(a) == Gesture::WristExtension);
         if chord {
+            self.open_since_ms = None;
             if self.running_until_ms.is_some_and(|u| u > now_ms) {
                 self.stop(now_ms, StopReason::ModeChord, &mut out);
             }
@@ -365,6 +379,15 @@ impl Controller {
         }
         self.chord_since_ms = None;
         self.chord_latched = false;
+        let opens = self
+            .arms
+            .iter()
+            .any(|&a| self.mapping.motion(self.mode, a, gesture(a)) == Some(Motion::GripperOpen));
+        if opens {
+            self.open_since_ms.get_or_insert(now_ms);
+        } else {
+            self.open_since_ms = None;
+        }
         if all_rest {
             if self.running_until_ms.is_some_and(|u| u > now_ms) {
                 self.stop(now_ms, StopReason::Rest, &mut out);
@@ -375,7 +398,10 @@ impl Controller {
         if self.last_slot.is_some_and(|s| s >= slot) {
             return out;
         }
-        let motions = self.motions(&gesture);
+        let open_ok = self
+            .open_since_ms
+            .is_some_and(|t| now_ms - t >= self.hold_ms - 1e-9);
+        let motions = self.motions(&gesture, open_ok);
         if motions.is_empty() {
             return out;
         }
@@ -395,11 +421,14 @@ impl Controller {
         out
     }
 
-    /// The current mode's motions for these gestures; opposite motions on one axis cancel.
-    fn motions(&self, gesture: &impl Fn(Arm) -> Gesture) -> Vec<(Arm, Motion)> {
+    /// The current mode's motions for these gestures; opposite motions on one axis cancel. A
+    /// gripper-open only when `open_ok` (the release guard).
+    fn motions(&self, gesture: &impl Fn(Arm) -> Gesture, open_ok: bool) -> Vec<(Arm, Motion)> {
         let mut by_axis: [Vec<(Arm, Motion)>; 8] = Default::default();
         for &arm in &self.arms {
-            if let Some(m) = self.mapping.motion(self.mode, arm, gesture(arm)) {
+            if let Some(m) = self.mapping.motion(self.mode, arm, gesture(arm))
+                && (m != Motion::GripperOpen || open_ok)
+            {
                 by_axis[m.axis().0.index()].push((arm, m));
             }
         }
@@ -638,6 +667,71 @@ mod tests {
         }
         assert_eq!(c.mode(), Mode::Wrist);
         assert_eq!(c.stats().mode_switches, 2);
+    }
+
+    #[test]
+    fn the_gripper_opens_only_after_the_chords_hold_without_the_chord() {
+        // as in the study's profile: in arm-gripper the right's extension opens the gripper
+        let mut m = mapping();
+        for b in &mut m.bindings {
+            if (b.mode, b.arm, b.gesture) == (Mode::ArmGripper, Arm::Right, Ext) {
+                b.motion = Motion::GripperOpen;
+            }
+        }
+        let new = || {
+            let mut c =
+                Controller::new(m.clone(), &StabilityParams::default(), &vocab(), 0.0).unwrap();
+            c.on_operator(0.0, Operator::NextMode);
+            c
+        };
+        let opens = |out: &[ControlOutput]| {
+            commands(out)
+                .iter()
+                .any(|c| c.motions.contains(&(Arm::Right, Motion::GripperOpen)))
+        };
+        // held alone: nothing for the chord's 200 ms, then the gripper opens
+        let mut c = new();
+        for k in 0..5 {
+            assert!(
+                !opens(&c.on_decision(40.0 * k as f64, &d(Rest, Ext))),
+                "{k}"
+            );
+        }
+        assert!(opens(&c.on_decision(200.0, &d(Rest, Ext))));
+        // the chord, its right half decided 120 ms before the left: it switches, nothing opens
+        let mut c = new();
+        let mut outs = Vec::new();
+        for k in 0..4 {
+            outs.extend(c.on_decision(40.0 * k as f64, &d(Rest, Ext)));
+        }
+        for k in 4..12 {
+            outs.extend(c.on_decision(40.0 * k as f64, &d(Ext, Ext)));
+        }
+        assert_eq!(c.mode(), Mode::Wrist);
+        assert!(!opens(&outs), "{outs:?}");
+        // into arm-gripper by the chord, the left let go first: the right's lingering 160 ms of
+        // extension opens nothing
+        let mut c = Controller::new(m.clone(), &StabilityParams::default(), &vocab(), 0.0).unwrap();
+        let mut outs = Vec::new();
+        for k in 0..6 {
+            outs.extend(c.on_decision(40.0 * k as f64, &d(Ext, Ext)));
+        }
+        assert_eq!(c.mode(), Mode::ArmGripper);
+        for k in 6..10 {
+            outs.extend(c.on_decision(40.0 * k as f64, &d(Rest, Ext)));
+        }
+        outs.extend(c.on_decision(400.0, &d(Rest, Rest)));
+        assert!(!opens(&outs), "{outs:?}");
+        // other motions are not held back: the arm extends at once in arm-drive
+        c.on_decision(400.0, &d(Rest, Rest));
+        c.on_operator(410.0, Operator::NextMode);
+        c.on_operator(420.0, Operator::NextMode);
+        assert_eq!(c.mode(), Mode::ArmDrive);
+        let out = c.on_decision(500.0, &d(Rest, Ext));
+        assert_eq!(
+            commands(&out)[0].motions,
+            vec![(Arm::Right, Motion::ArmExtend)]
+        );
     }
 
     #[test]

@@ -330,9 +330,14 @@ const STRAIGHT_LEG_RAD: f64 = 0.1;
 /// none), and a re-drive there costs the arm's retraction, a back-off and a second approach
 /// (15–25 s in replayed cup trials). Looking at the gripper, the user drives to where the reach
 /// fits instead: the precise drive before the next held-object reach (at or after `from`) is
-/// moved to where the reach needs the arm [`RETARGET_MARGIN_M`] inside its travel, heading
-/// kept, and so is the leg before it when that one runs straight into it along the heading, so
-/// the approach stays straight. Nothing changes when the reach keeps [`RETARGET_SPARE_M`] of
+/// moved across its heading (the arm's direction; the reach drives what is off along it) to
+/// where the reach needs the arm [`RETARGET_MARGIN_M`] inside its travel, and so is the leg
+/// before it when that one runs straight into it along the heading, so the approach stays
+/// straight. Each moves only as far (whole, ¾, ½, ¼ or not at all) as keeps the base as clear of
+/// the furniture as the plans do (`library::keeps_clear`: the footprint at the pose, the disc
+/// swept turning in place at the leg's start); a replayed trial whose leg moved 6 cm towards
+/// the wheelchair turned into it there and stuck for 450 s. Nothing changes when the reach
+/// keeps [`RETARGET_SPARE_M`] of
 /// travel at both ends, when a grasp or release comes first, or when nothing is held. Returns
 /// the base shift (m, world x and y) when there was one.
 fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Option<[f64; 2]> {
@@ -373,28 +378,59 @@ fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Optio
     }
     let arm_to = arm_m.clamp(lo + RETARGET_MARGIN_M, hi - RETARGET_MARGIN_M);
     let to = kinematics::base_for_point(b.heading_rad, arm_to, yaw, pitch, roll, p_g, target);
-    let shift = [to.x_m - b.x_m, to.y_m - b.y_m];
+    // only across the heading, the arm's direction: what is off along it the reach drives
+    // (and a waypoint moved along the heading would bend the leg before it; a cup tilted in
+    // the fingers put its straw 7 cm off along the heading)
+    let (s, c) = b.heading_rad.sin_cos();
+    let across = (to.x_m - b.x_m) * -s + (to.y_m - b.y_m) * c;
+    // the leg into the pose moves with it when it runs straight into it along the heading
+    let leg = d
+        .checked_sub(1)
+        .filter(|&p| p >= from)
+        .and_then(|p| match plan[p] {
+            Subgoal::DriveTo(w) => {
+                let leg_rad = (b.y_m - w.y_m).atan2(b.x_m - w.x_m);
+                (kinematics::wrap_pi(leg_rad - b.heading_rad).abs() <= STRAIGHT_LEG_RAD)
+                    .then_some((p, kinematics::BasePose::new(w.x_m, w.y_m, w.heading_rad)))
+            }
+            _ => None,
+        });
+    // as much of it as keeps the base clear of the furniture: at the pose, and where the user
+    // turns at the leg's start (that one may then stay, and the last leg runs slightly askew)
+    let moved = |q: &kinematics::BasePose, f: f64| {
+        kinematics::BasePose::new(
+            q.x_m - f * s * across,
+            q.y_m + f * c * across,
+            q.heading_rad,
+        )
+    };
+    let fractions = [1.0, 0.75, 0.5, 0.25];
+    let Some(f) = fractions
+        .into_iter()
+        .find(|&f| library::keeps_clear(&at, &moved(&at, f), false))
+    else {
+        tracing::debug!(arm_m, across, "a held object's reach not re-aimed: no room");
+        return None;
+    };
+    let f_leg = leg.map(|(p, w)| {
+        let f_leg = fractions
+            .into_iter()
+            .filter(|&g| g <= f)
+            .find(|&g| library::keeps_clear(&w, &moved(&w, g), true));
+        (p, f_leg.unwrap_or(0.0))
+    });
+    let shift = [-f * s * across, f * c * across];
     tracing::debug!(
         arm_m,
         arm_to,
         ?shift,
         "a held object's reach re-aimed: the drive moved"
     );
-    if let Some(Subgoal::DriveTo(prev)) = d
-        .checked_sub(1)
-        .filter(|&p| p >= from)
-        .map(|p| &mut plan[p])
-    {
-        let (dx, dy) = (b.x_m - prev.x_m, b.y_m - prev.y_m);
-        let leg_rad = dy.atan2(dx);
-        if kinematics::wrap_pi(leg_rad - b.heading_rad).abs() <= STRAIGHT_LEG_RAD {
-            prev.x_m += shift[0];
-            prev.y_m += shift[1];
+    for (k, g) in f_leg.into_iter().chain([(d, f)]) {
+        if let Subgoal::DriveTo(b) = &mut plan[k] {
+            b.x_m += -g * s * across;
+            b.y_m += g * c * across;
         }
-    }
-    if let Subgoal::DriveTo(b) = &mut plan[d] {
-        b.x_m = to.x_m;
-        b.y_m = to.y_m;
     }
     Some(shift)
 }
@@ -1254,12 +1290,41 @@ mod tests {
         let before = plan.clone();
         let shift = retarget_for_held(&mut plan, 0, &sim).expect("re-aimed");
         assert!((reach_arm_m(&plan) - (0.52 - RETARGET_MARGIN_M)).abs() < 1e-9);
-        assert!((shift[0].hypot(shift[1]) - 0.06).abs() < 1e-9, "{shift:?}");
-        // the last leg still runs straight south into it; the leg before keeps its start
+        assert!(
+            (shift[0].abs() - 0.06).abs() < 1e-9 && shift[1].abs() < 1e-12,
+            "{shift:?}"
+        );
+        // the leg's start moves only as far as the turn there keeps clear: where the user turns
+        // at (3.385, 1.91) the disc the base sweeps (radius hypot(0.25, 0.165) m) keeps 4.05 cm
+        // from the side table (y ≥ 2.25); a full 6 cm west would bring it within 3.8 cm of the
+        // wheelchair's corner (3.0, 1.82), three quarters keeps 5.2 cm
         let (leg, pose) = (xy(&plan[1]), xy(&plan[2]));
-        assert!((leg[0] - pose[0]).abs() < 1e-9 && (leg[1] - pose[1] - 0.4).abs() < 1e-9);
+        assert!((xy(&before[1])[0] - 3.385).abs() < 1e-9, "{:?}", before[1]);
+        assert!((pose[0] - (xy(&before[2])[0] - 0.06)).abs() < 1e-9);
+        assert!(
+            (leg[0] - (xy(&before[1])[0] - 0.045)).abs() < 1e-9,
+            "{leg:?}"
+        );
+        assert!((leg[1] - xy(&before[1])[1]).abs() < 1e-12);
         assert_eq!(xy(&plan[0]), xy(&before[0]));
         assert_eq!(plan[3], before[3]);
+        // a pose 5 cm short along the heading as well: only the across part moves (the reach
+        // drives the rest), and the legs keep their y
+        let mut plan = plan_for(0.56);
+        for g in &mut plan[1..3] {
+            if let Subgoal::DriveTo(b) = g {
+                b.y_m += 0.05;
+            }
+        }
+        let before = plan.clone();
+        let shift = retarget_for_held(&mut plan, 0, &sim).expect("re-aimed");
+        assert!(
+            (shift[0].abs() - 0.06).abs() < 1e-9 && shift[1].abs() < 1e-12,
+            "{shift:?}"
+        );
+        for k in 1..3 {
+            assert!((xy(&plan[k])[1] - xy(&before[k])[1]).abs() < 1e-12);
+        }
         // a cup that leaves the reach its travel: nothing moves
         let mut plan = plan_for(0.49);
         let before = plan.clone();

@@ -196,10 +196,26 @@ const APPROACH_CLEARANCE_M: f64 = 0.06;
 /// The most a grasp's arm is extended to keep [`APPROACH_CLEARANCE_M`] (of its 0.52 m).
 const APPROACH_ARM_MAX_M: f64 = 0.48;
 
+/// The gap (m, in the LiDAR's plane) from a point to the nearest static box that reaches that
+/// plane (walls, furniture, the wheelchair).
+fn gap_to_furniture_m(x_m: f64, y_m: f64) -> f64 {
+    home::STATIC_BOXES
+        .iter()
+        .filter(|sb| {
+            sb.aabb.min[2] <= kinematics::LIDAR_Z_M && kinematics::LIDAR_Z_M <= sb.aabb.max[2]
+        })
+        .map(|sb| {
+            let dx = (sb.aabb.min[0] - x_m).max(x_m - sb.aabb.max[0]).max(0.0);
+            let dy = (sb.aabb.min[1] - y_m).max(y_m - sb.aabb.max[1]).max(0.0);
+            dx.hypot(dy)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The smallest gap (m, in the LiDAR's plane) between the base's footprint at `b` and the
 /// static boxes that reach that plane, measured from points 2 cm apart along the outline.
 fn footprint_clearance_m(b: &BasePose) -> f64 {
-    use kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M, LIDAR_Z_M};
+    use kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M};
     let mut outline = Vec::new();
     let (len, w) = (BASE_X_MAX_M - BASE_X_MIN_M, 2.0 * BASE_HALF_WIDTH_M);
     for k in 0..=(len / 0.02).ceil() as usize {
@@ -210,40 +226,56 @@ fn footprint_clearance_m(b: &BasePose) -> f64 {
         let y = (-BASE_HALF_WIDTH_M + k as f64 * 0.02).min(BASE_HALF_WIDTH_M);
         outline.extend([(BASE_X_MIN_M, y), (BASE_X_MAX_M, y)]);
     }
-    let boxes = home::STATIC_BOXES
+    outline
         .iter()
-        .filter(|sb| sb.aabb.min[2] <= LIDAR_Z_M && LIDAR_Z_M <= sb.aabb.max[2]);
-    let mut gap = f64::INFINITY;
-    for sb in boxes {
-        for &(x, y) in &outline {
+        .map(|&(x, y)| {
             let p = b.to_world(Vector3::new(x, y, 0.0));
-            let dx = (sb.aabb.min[0] - p.x).max(p.x - sb.aabb.max[0]).max(0.0);
-            let dy = (sb.aabb.min[1] - p.y).max(p.y - sb.aabb.max[1]).max(0.0);
-            gap = gap.min(dx.hypot(dy));
-        }
-    }
-    gap
+            gap_to_furniture_m(p.x, p.y)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
-/// [`approach`] with the arm extended from `arm_m` in 5 mm steps (up to
-/// [`APPROACH_ARM_MAX_M`]) until the base keeps [`APPROACH_CLEARANCE_M`] from the furniture;
-/// as planned when no extension does.
-fn clear_approach(
-    heading: f64,
-    arm_m: f64,
-    wrist: [f64; 3],
-    p_g: Vector3<f64>,
-    point: Vector3<f64>,
-) -> (BasePose, f64) {
+/// The smallest gap (m) between the disc the base's footprint sweeps turning in place at `b`
+/// (radius: its farthest corner, 0.30 m) and the static boxes in the LiDAR's plane; negative
+/// when a turn there would reach into one.
+fn turning_clearance_m(b: &BasePose) -> f64 {
+    use kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M};
+    let radius = BASE_X_MIN_M
+        .abs()
+        .max(BASE_X_MAX_M.abs())
+        .hypot(BASE_HALF_WIDTH_M);
+    gap_to_furniture_m(b.x_m, b.y_m) - radius
+}
+
+/// Whether a drive's pose moved from `from` to `to` keeps the base as clear of the furniture
+/// as the plans keep a grasp's ([`APPROACH_CLEARANCE_M`]), or at least as clear as it was.
+/// `turning`: the user turns the base in place there (a waypoint between legs), so the disc
+/// that turn sweeps counts, not the footprint at the pose's heading. A replayed cup trial's
+/// re-aimed waypoint 6 cm nearer the wheelchair had the base turn into it and stick there.
+pub fn keeps_clear(from: &BasePose, to: &BasePose, turning: bool) -> bool {
+    let gap = |b: &BasePose| {
+        if turning {
+            turning_clearance_m(b)
+        } else {
+            footprint_clearance_m(b)
+        }
+    };
+    gap(to) >= APPROACH_CLEARANCE_M.min(gap(from)) - 1e-9
+}
+
+/// The approach `at(arm)` (base pose, lift) with the arm extended from `arm_m` in 5 mm steps
+/// (up to [`APPROACH_ARM_MAX_M`]) until the base keeps [`APPROACH_CLEARANCE_M`] from the
+/// furniture; `at(arm_m)` when no extension does.
+fn clear_of_furniture(arm_m: f64, at: impl Fn(f64) -> (BasePose, f64)) -> (BasePose, f64) {
     let mut arm = arm_m;
     while arm <= APPROACH_ARM_MAX_M + 1e-9 {
-        let (b, lift) = approach(heading, arm, wrist, p_g, point);
+        let (b, lift) = at(arm);
         if footprint_clearance_m(&b) >= APPROACH_CLEARANCE_M {
             return (b, lift);
         }
         arm += 0.005;
     }
-    approach(heading, arm_m, wrist, p_g, point)
+    at(arm_m)
 }
 
 fn object_centre(sim: &SimRobot, id: ObjectId) -> Vector3<f64> {
@@ -265,7 +297,7 @@ fn side_grasp(
     back_m: Option<f64>,
 ) -> Vec<Subgoal> {
     let c = object_centre(sim, id);
-    let (b, lift) = clear_approach(heading, arm_m, OUT, grasp_g(), c);
+    let (b, lift) = clear_of_furniture(arm_m, |arm| approach(heading, arm, OUT, grasp_g(), c));
     let mut p = vec![pose(Some(lift + 0.02), Some(0.0), Some(OUT), Some(OPEN_M))];
     p.extend(back_m.map(|m| behind(&b, m)));
     p.extend([
@@ -287,7 +319,7 @@ fn top_grasp(
 ) -> Vec<Subgoal> {
     let tip = Vector3::new(FINGER_END_M, 0.0, 0.0);
     let target = top - Vector3::new(0.0, 0.0, below_m);
-    let (b, lift) = clear_approach(heading, arm_m, DOWN, tip, target);
+    let (b, lift) = clear_of_furniture(arm_m, |arm| approach(heading, arm, DOWN, tip, target));
     let mut p = vec![pose(Some(lift + 0.1), Some(0.0), Some(DOWN), Some(OPEN_M))];
     p.extend(back_m.map(|m| behind(&b, m)));
     p.extend([
@@ -633,6 +665,38 @@ mod tests {
         let open = BasePose::new(4.0, 1.5, SOUTH);
         let corner = (4.0f64 - 0.165 - 3.4).hypot(2.25 - (1.5 + 0.25));
         assert!((footprint_clearance_m(&open) - corner).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_moved_drive_keeps_clear_at_its_heading_and_where_the_base_turns() {
+        // east of the wheelchair (x ≤ 3.0, y 1.18–1.82) at y 1.9: turning in place sweeps a
+        // disc of radius hypot(0.25, 0.165) m, nearest the wheelchair's north-east corner
+        let r = 0.25f64.hypot(0.165);
+        let w = BasePose::new(3.32, 1.9, SOUTH);
+        assert!((turning_clearance_m(&w) - ((0.32f64).hypot(0.08) - r)).abs() < 1e-9);
+        // 6 cm west the turn would reach into the chair; further east is clearer
+        assert!(!keeps_clear(&w, &BasePose::new(3.26, 1.9, SOUTH), true));
+        assert!(keeps_clear(&w, &BasePose::new(3.34, 1.9, SOUTH), true));
+        // facing south beside the chair the footprint's west side is 0.165 m from the centre:
+        // at x 3.26 it keeps 9.5 cm, more than the plans' 6, so the pose may move there
+        let face = BasePose::new(3.32, 1.67, SOUTH);
+        let moved = BasePose::new(3.26, 1.67, SOUTH);
+        assert!((footprint_clearance_m(&moved) - 0.095).abs() < 1e-9);
+        assert!(keeps_clear(&face, &moved, false));
+        // at x 3.2 it would keep 3.5 cm: not kept; from there, 4 cm is (closer than 6 cm, but
+        // no closer than it was) and 3 cm is not
+        let close = BasePose::new(3.2, 1.67, SOUTH);
+        assert!(!keeps_clear(&face, &close, false));
+        assert!(keeps_clear(
+            &close,
+            &BasePose::new(3.205, 1.67, SOUTH),
+            false
+        ));
+        assert!(!keeps_clear(
+            &close,
+            &BasePose::new(3.195, 1.67, SOUTH),
+            false
+        ));
     }
 
     #[test]
