@@ -21,6 +21,16 @@ use serde::{Deserialize, Serialize};
 pub const BASE_X_MIN_M: f64 = -0.25;
 pub const BASE_X_MAX_M: f64 = 0.09;
 pub const BASE_HALF_WIDTH_M: f64 = 0.165;
+
+/// The base footprint's circumscribed radius about its rotation centre (the origin between
+/// the drive wheels): the farthest corner of the 0.34 × 0.33 m box, ≈ 0.30 m — the disc a turn
+/// in place sweeps.
+pub fn base_circumscribed_radius_m() -> f64 {
+    BASE_X_MIN_M
+        .abs()
+        .max(BASE_X_MAX_M.abs())
+        .hypot(BASE_HALF_WIDTH_M)
+}
 /// Base body height (m); the body starts 2 cm above the floor (wheels and casters below).
 pub const BASE_TOP_M: f64 = 0.18;
 pub const BASE_BOTTOM_M: f64 = 0.02;

@@ -337,9 +337,8 @@ const STRAIGHT_LEG_RAD: f64 = 0.1;
 /// the furniture as the plans do (`library::keeps_clear`: the footprint at the pose, the disc
 /// swept turning in place at the leg's start); a replayed trial whose leg moved 6 cm towards
 /// the wheelchair turned into it there and stuck for 450 s. Nothing changes when the reach
-/// keeps [`RETARGET_SPARE_M`] of
-/// travel at both ends, when a grasp or release comes first, or when nothing is held. Returns
-/// the base shift (m, world x and y) when there was one.
+/// keeps [`RETARGET_SPARE_M`] of travel at both ends, when a grasp or release comes first, or
+/// when nothing is held. Returns the base shift (m, world x and y) when there was one.
 fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Option<[f64; 2]> {
     let r = from
         + plan[from..].iter().position(|g| {
@@ -397,12 +396,10 @@ fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Optio
         });
     // as much of it as keeps the base clear of the furniture: at the pose, and where the user
     // turns at the leg's start (that one may then stay, and the last leg runs slightly askew)
+    let offset = |f: f64| [-f * s * across, f * c * across];
     let moved = |q: &kinematics::BasePose, f: f64| {
-        kinematics::BasePose::new(
-            q.x_m - f * s * across,
-            q.y_m + f * c * across,
-            q.heading_rad,
-        )
+        let [dx, dy] = offset(f);
+        kinematics::BasePose::new(q.x_m + dx, q.y_m + dy, q.heading_rad)
     };
     let fractions = [1.0, 0.75, 0.5, 0.25];
     let Some(f) = fractions
@@ -419,7 +416,7 @@ fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Optio
             .find(|&g| library::keeps_clear(&w, &moved(&w, g), true));
         (p, f_leg.unwrap_or(0.0))
     });
-    let shift = [-f * s * across, f * c * across];
+    let shift = offset(f);
     tracing::debug!(
         arm_m,
         arm_to,
@@ -428,8 +425,9 @@ fn retarget_for_held(plan: &mut [Subgoal], from: usize, sim: &SimRobot) -> Optio
     );
     for (k, g) in f_leg.into_iter().chain([(d, f)]) {
         if let Subgoal::DriveTo(b) = &mut plan[k] {
-            b.x_m += -g * s * across;
-            b.y_m += g * c * across;
+            let [dx, dy] = offset(g);
+            b.x_m += dx;
+            b.y_m += dy;
         }
     }
     Some(shift)

@@ -5,16 +5,7 @@
 //! obstacles, so in a doorway the cheapest path is its middle.
 
 use super::map::{Occupancy, OccupancyGrid};
-use crate::robot::kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M};
-
-/// The base footprint's circumscribed radius about its rotation centre (the origin between
-/// the drive wheels): the farthest corner of the 0.34 × 0.33 m box, ≈ 0.30 m.
-pub fn base_circumscribed_radius_m() -> f64 {
-    BASE_X_MIN_M
-        .abs()
-        .max(BASE_X_MAX_M.abs())
-        .hypot(BASE_HALF_WIDTH_M)
-}
+use crate::robot::kinematics::base_circumscribed_radius_m;
 
 /// How obstacles are inflated.
 #[derive(Clone, Copy, Debug, PartialEq)]

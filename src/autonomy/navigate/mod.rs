@@ -28,7 +28,7 @@ pub mod path;
 pub mod planner;
 pub mod rooms;
 
-pub use costmap::{Costmap, InflationParams, base_circumscribed_radius_m};
+pub use costmap::{Costmap, InflationParams};
 pub use follower::{FollowerCommand, RegulatedPurePursuit, RppParams};
 pub use gate::{BaseTwist, GateInput, GateOutput, GateParams, GateRule, GatedNavigator, NavStatus};
 pub use map::{MapError, Occupancy, OccupancyGrid};

@@ -239,12 +239,7 @@ fn footprint_clearance_m(b: &BasePose) -> f64 {
 /// (radius: its farthest corner, 0.30 m) and the static boxes in the LiDAR's plane; negative
 /// when a turn there would reach into one.
 fn turning_clearance_m(b: &BasePose) -> f64 {
-    use kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M};
-    let radius = BASE_X_MIN_M
-        .abs()
-        .max(BASE_X_MAX_M.abs())
-        .hypot(BASE_HALF_WIDTH_M);
-    gap_to_furniture_m(b.x_m, b.y_m) - radius
+    gap_to_furniture_m(b.x_m, b.y_m) - kinematics::base_circumscribed_radius_m()
 }
 
 /// Whether a drive's pose moved from `from` to `to` keeps the base as clear of the furniture
