@@ -1,28 +1,26 @@
 //! 3×3 convolutions with padding 1 on the 8×16 grid, channel-major activations `[C, B·H·W]`
 //! (row `c`, column `b·128 + y·16 + x`).
 //!
-//! Three implementations behind one interface: where the CPU has AVX-512F, Winograd's
-//! F(2×2, 3×3) (`conv_winograd`) for the forward and input-gradient passes of the wide
-//! convolutions and the direct kernels (`conv_direct`, `conv_wgrad`) for the rest; elsewhere
-//! im2col + the `gemm` crate. [`Weights`] holds the weights prepared for whichever runs here.
+//! Four implementations behind one interface. The wide convolutions (conv2 and its input
+//! gradient) run Winograd's F(2×2, 3×3) (`winograd`): with AVX-512 microkernels where the CPU
+//! has AVX-512F (`conv_winograd`), elsewhere with the `gemm` crate (`conv_winograd_gemm`).
+//! The narrow one (conv1, one input channel) runs the direct AVX-512 kernels (`conv_direct`,
+//! `conv_wgrad`) or, without AVX-512F, im2col + the `gemm` crate. [`Weights`] holds the
+//! weights prepared for whichever runs here.
 
+use super::conv_winograd_gemm;
 use super::gemm_f32::{Mat, matmul};
 use super::simd;
+use super::winograd::{WinoPacked, WinoScratch};
 use super::{IN_COLS, IN_ROWS, INPUT_LEN};
 #[cfg(target_arch = "x86_64")]
-use super::{
-    conv_direct,
-    conv_direct::Packed,
-    conv_wgrad,
-    conv_winograd::{self, WinoPacked, WinoScratch},
-};
+use super::{conv_direct, conv_direct::Packed, conv_wgrad, conv_winograd};
 
 /// Buffers of the convolutions: the direct kernels' input tile, Winograd's transformed tiles,
 /// or the fallback's im2col.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Scratch {
     halo: Vec<f32>,
-    #[cfg(target_arch = "x86_64")]
     wino: WinoScratch,
     col: Vec<f32>,
 }
@@ -62,6 +60,8 @@ pub(crate) enum Kernel {
     /// Winograd F(2×2, 3×3) for the forward, input-gradient and weight-gradient passes
     /// (`conv_winograd`).
     Winograd,
+    /// Winograd F(2×2, 3×3) with the `gemm` crate's products (`conv_winograd_gemm`): any CPU.
+    WinogradGemm,
     /// im2col + the `gemm` crate: any CPU.
     Gemm,
 }
@@ -76,14 +76,18 @@ impl Kernel {
             Kernel::Winograd => conv_winograd::available(),
             #[cfg(not(target_arch = "x86_64"))]
             Kernel::Direct | Kernel::Winograd => false,
-            Kernel::Gemm => true,
+            Kernel::WinogradGemm | Kernel::Gemm => true,
         }
     }
 
     /// The fastest kernel here for a convolution with `c_in` input channels.
     fn best_for(c_in: usize) -> Kernel {
-        if c_in >= WINOGRAD_MIN_C_IN && Kernel::Winograd.available() {
-            Kernel::Winograd
+        if c_in >= WINOGRAD_MIN_C_IN {
+            if Kernel::Winograd.available() {
+                Kernel::Winograd
+            } else {
+                Kernel::WinogradGemm
+            }
         } else if Kernel::Direct.available() {
             Kernel::Direct
         } else {
@@ -106,6 +110,7 @@ enum Prepared {
     Direct(Packed),
     #[cfg(target_arch = "x86_64")]
     Winograd(WinoPacked),
+    WinogradGemm(WinoPacked),
     /// Row-major `[c_out, c_in·9]` for the im2col GEMM.
     Gemm {
         w: Vec<f32>,
@@ -120,7 +125,8 @@ impl Prepared {
             #[cfg(target_arch = "x86_64")]
             Kernel::Direct => Prepared::Direct(Packed::default()),
             #[cfg(target_arch = "x86_64")]
-            Kernel::Winograd => Prepared::Winograd(WinoPacked::default()),
+            Kernel::Winograd => Prepared::Winograd(WinoPacked::blocked(conv_winograd::MR)),
+            Kernel::WinogradGemm => Prepared::WinogradGemm(WinoPacked::whole()),
             _ => Prepared::Gemm {
                 w: Vec::new(),
                 c_out: 0,
@@ -135,6 +141,7 @@ impl Prepared {
             Prepared::Direct(_) => Kernel::Direct,
             #[cfg(target_arch = "x86_64")]
             Prepared::Winograd(_) => Kernel::Winograd,
+            Prepared::WinogradGemm(_) => Kernel::WinogradGemm,
             Prepared::Gemm { .. } => Kernel::Gemm,
         }
     }
@@ -179,7 +186,7 @@ impl Weights {
             #[cfg(target_arch = "x86_64")]
             Prepared::Direct(p) => p.shape(),
             #[cfg(target_arch = "x86_64")]
-            Prepared::Winograd(p) => p.shape(),
+            Prepared::Winograd(p) | Prepared::WinogradGemm(p) => p.shape(),
             Prepared::Gemm { c_out, c_in, .. } => (*c_out, *c_in),
         }
     }
@@ -200,7 +207,7 @@ impl Weights {
             #[cfg(target_arch = "x86_64")]
             Prepared::Direct(p) => p.forward(w, c_out, c_in),
             #[cfg(target_arch = "x86_64")]
-            Prepared::Winograd(p) => p.forward(w, c_out, c_in),
+            Prepared::Winograd(p) | Prepared::WinogradGemm(p) => p.forward(w, c_out, c_in),
             Prepared::Gemm {
                 w: dst,
                 c_out: o,
@@ -220,7 +227,7 @@ impl Weights {
             #[cfg(target_arch = "x86_64")]
             Prepared::Direct(p) => p.input_grad(w, c_out, c_in),
             #[cfg(target_arch = "x86_64")]
-            Prepared::Winograd(p) => p.input_grad(w, c_out, c_in),
+            Prepared::Winograd(p) | Prepared::WinogradGemm(p) => p.input_grad(w, c_out, c_in),
             Prepared::Gemm {
                 w: dst,
                 c_out: o,
@@ -248,6 +255,9 @@ pub(crate) fn forward(
         Prepared::Direct(p) => conv_direct::conv3x3(p, bias, x, windows, out, &mut s.halo),
         #[cfg(target_arch = "x86_64")]
         Prepared::Winograd(p) => conv_winograd::conv3x3(p, bias, x, windows, out, &mut s.wino),
+        Prepared::WinogradGemm(p) => {
+            conv_winograd_gemm::conv3x3(p, bias, x, windows, out, &mut s.wino)
+        }
         Prepared::Gemm { w, c_out, c_in } => {
             let n = windows * INPUT_LEN;
             s.col.resize(c_in * 9 * n, 0.0);
@@ -290,6 +300,9 @@ pub(crate) fn backward_params(
         #[cfg(target_arch = "x86_64")]
         Prepared::Winograd(_) => {
             conv_winograd::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.wino)
+        }
+        Prepared::WinogradGemm(_) => {
+            conv_winograd_gemm::weight_grad(dy, x, c_out, c_in, windows, dw, &mut s.wino)
         }
         Prepared::Gemm { .. } => {
             let k = c_in * 9;

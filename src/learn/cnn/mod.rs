@@ -17,12 +17,14 @@
 //! candle 0.11 trains at 131 samples/s and burn 0.22 at 318 samples/s, against ≈1,100 for
 //! PyTorch. This module does only what the model needs. conv2 is ≈90 % of the ≈126 MFLOP of a
 //! training sample; its forward pass, input gradient and weight gradient run Winograd's
-//! F(2×2, 3×3) (`conv_winograd`: 2.25× fewer multiply-adds, the transformed tiles of one to
-//! four windows kept in L2), conv1 direct AVX-512 kernels on the channel-major activations
+//! F(2×2, 3×3) (`winograd`, with AVX-512 products in `conv_winograd`: 2.25× fewer
+//! multiply-adds, the transformed tiles of one to four windows kept in L2), conv1 direct AVX-512 kernels on the channel-major activations
 //! (`conv_direct`, `conv_wgrad`: a grid row is one 16-lane vector, a 3×3 tap a masked load),
 //! with no im2col matrix: in the earlier im2col + GEMM version, writing that 19 MB matrix (per
 //! core, per layer pass) and the GEMM's packing of it took ≈28 % of a step. On CPUs without
-//! AVX-512F the same interface runs im2col + the `gemm` crate (`conv.rs`). fc1 and fc2 of a
+//! AVX-512F the same interface runs conv2's three passes as Winograd with the `gemm` crate's
+//! products (`conv_winograd_gemm`: 1.7× the training throughput of im2col + GEMM on a Zen 3
+//! guest) and conv1 as im2col + the `gemm` crate (`conv.rs`). fc1 and fc2 of a
 //! batch are GEMMs (`gemm_f32.rs`, the one safe wrapper of the `gemm` crate); fc1 of a single
 //! window skips its zero inputs using cached transposed weights. BatchNorm and ReLU are fused
 //! into per-channel passes compiled for AVX-512 where present (`simd_fn!`), all buffers live
@@ -44,6 +46,7 @@ mod conv_direct;
 mod conv_wgrad;
 #[cfg(target_arch = "x86_64")]
 mod conv_winograd;
+mod conv_winograd_gemm;
 mod error;
 mod forward;
 mod gemm_f32;
@@ -52,6 +55,7 @@ mod model;
 mod safetensors_io;
 mod simd;
 mod train;
+mod winograd;
 mod workspace;
 
 #[cfg(test)]

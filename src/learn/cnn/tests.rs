@@ -177,6 +177,7 @@ fn conv_implementations() -> Vec<conv::Weights> {
     let pinned = [
         conv::Kernel::Direct,
         conv::Kernel::Winograd,
+        conv::Kernel::WinogradGemm,
         conv::Kernel::Gemm,
     ];
     std::iter::once(conv::Weights::empty())
@@ -190,7 +191,7 @@ fn conv_implementations() -> Vec<conv::Weights> {
 }
 
 #[test]
-fn the_wide_convolution_is_winograd_and_the_narrow_one_direct_where_avx512_runs() {
+fn the_wide_convolution_is_winograd_everywhere_and_the_narrow_one_direct_where_avx512_runs() {
     let (c, w1, w2) = (32, vec![0.1f32; 32 * 9], vec![0.1f32; 32 * 32 * 9]);
     let conv1 = conv::Weights::forward(&w1, c, 1);
     let conv2 = conv::Weights::forward(&w2, c, c);
@@ -200,8 +201,12 @@ fn the_wide_convolution_is_winograd_and_the_narrow_one_direct_where_avx512_runs(
         assert_eq!(conv1.kernel(), conv::Kernel::Direct);
         assert_eq!(conv2.kernel(), conv::Kernel::Winograd);
         assert_eq!(dx2.kernel(), conv::Kernel::Winograd);
-    } else if !conv::Kernel::Direct.available() {
-        assert_eq!(conv2.kernel(), conv::Kernel::Gemm);
+    } else {
+        assert_eq!(conv2.kernel(), conv::Kernel::WinogradGemm);
+        assert_eq!(dx2.kernel(), conv::Kernel::WinogradGemm);
+        if !conv::Kernel::Direct.available() {
+            assert_eq!(conv1.kernel(), conv::Kernel::Gemm);
+        }
     }
 }
 
@@ -225,6 +230,8 @@ fn conv_kernels_match_reference_over_several_input_channel_passes() {
     // partial block of 8), 9 output channels.
     check_conv_kernels(5, 2, 40, 7);
     check_conv_kernels(6, 6, 20, 9);
+    // 18 windows: a whole block of the GEMM Winograd's 16 and a short one.
+    check_conv_kernels(7, 18, 20, 9);
 }
 
 fn check_conv_kernels(seed: u64, b: usize, ci: usize, co: usize) {
