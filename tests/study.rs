@@ -175,6 +175,45 @@ fn a_failed_check_after_training_recalibrates_before_the_first_task() {
     );
 }
 
+/// A trial the participant could not complete makes the researcher recalibrate even when the
+/// Motion Test after it passes: here no check can fail (threshold 0) and every trial runs out of
+/// time, so the day's one recalibration must follow its first trial.
+#[test]
+fn a_failed_trial_recalibrates_though_the_motion_test_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let paths = paths(dir.path());
+    let store = Store::open(&paths.db).unwrap();
+    let mut cfg = StudyConfig::paper("p-failed", 5, "2026-03-02".parse().unwrap());
+    cfg.days = 1;
+    cfg.collection_sessions = 1;
+    cfg.task_time_limit_s = 3.0;
+    cfg.recalibrate_below = 0.0;
+    cfg.max_recalibrations = 1;
+    cfg.protocols = protocols();
+    let mut steps = Vec::new();
+    let out = run_study(&store, &paths, &cfg, &mut |e| {
+        if let myoteleop::study::StudyEvent::Step { what, .. } = e {
+            steps.push(what);
+        }
+    })
+    .unwrap();
+    let d = &out.days[0];
+    assert!(!d.tasks.is_empty() && d.tasks.iter().all(|t| !t.completed));
+    assert_eq!(d.recalibrations, 1);
+    let recal = store.recalibrations("p-failed", Some(d.date)).unwrap();
+    assert_eq!(recal.len(), 1);
+    let first = d.tasks[0].name.as_str();
+    assert!(
+        recal[0]
+            .note
+            .starts_with(&format!("the participant could not complete {first}")),
+        "{}",
+        recal[0].note
+    );
+    let at = |prefix: &str| steps.iter().position(|s| s.starts_with(prefix)).unwrap();
+    assert!(at("task ") < at("recalibration"), "{steps:?}");
+}
+
 fn bin(dir: &Path) -> Command {
     let mut c = Command::cargo_bin("myoteleop").unwrap();
     c.env("MYOTELEOP_DB", paths(dir).db);

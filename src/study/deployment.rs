@@ -7,7 +7,8 @@
 //! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
 //! "today" scope) and a Motion Test; then the day's task trials. After the training and after
 //! each trial the researcher checks online control with a Motion Test; when its mean real-time
-//! accuracy is below [`StudyConfig::recalibrate_below`] they recalibrate — log the reason (sleeve shift if
+//! accuracy is below [`StudyConfig::recalibrate_below`], or the participant could not complete
+//! the trial, they recalibrate — log the reason (sleeve shift if
 //! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
 //! re-collection of the gestures the test found weakest, retrain on the whole day and check
 //! again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
@@ -77,6 +78,10 @@ pub struct StudyConfig {
     pub recalibrate_below: f64,
     /// At most this many recalibrations a day (the day's time is limited).
     pub max_recalibrations: u32,
+    /// A task trial the participant could not complete also makes the researcher recalibrate
+    /// (the paper: "when online performance degraded"; a Motion Test of a few seconds per
+    /// gesture misses a decoder that misreads one window in ten, which a failed task shows).
+    pub recalibrate_after_failed_trial: bool,
     /// Task trials end unfinished after this long, s (the paper's longest task took 754 s).
     pub task_time_limit_s: f64,
     /// Cores for training (1 or 2).
@@ -116,6 +121,7 @@ impl StudyConfig {
             collection_sessions: 2,
             recalibrate_below: 0.85,
             max_recalibrations: 4,
+            recalibrate_after_failed_trial: true,
             task_time_limit_s: 600.0,
             train_threads: 2,
             protocols: StudyProtocols::default(),
@@ -227,6 +233,15 @@ pub fn run_study(
         days,
         summary,
     })
+}
+
+/// What the researcher's look at online control followed.
+#[derive(Debug, Clone, Copy)]
+enum Trigger<'a> {
+    /// A check after this step (the day's training, a completed task trial).
+    Check(&'a str),
+    /// The task trial of this task ended without being completed.
+    Failed(&'a str),
 }
 
 /// The day's calibration state: the active models, the last Motion Test and what the
@@ -343,7 +358,8 @@ impl Study<'_> {
             sessions: self.cfg.collection_sessions,
         };
         // the check after training is the researcher's first look at online control
-        self.recalibrate_if_needed(date, "the day's training", &mut cal, &mut timing, on)?;
+        let after = Trigger::Check("the day's training");
+        self.recalibrate_if_needed(date, after, &mut cal, &mut timing, on)?;
 
         let mut tasks = Vec::new();
         for planned in &plan.tasks {
@@ -369,7 +385,12 @@ impl Study<'_> {
             // the researcher's check of online control
             cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
             cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
-            self.recalibrate_if_needed(date, planned.task.name(), &mut cal, &mut timing, on)?;
+            let after = if trial.completed {
+                Trigger::Check(planned.task.name())
+            } else {
+                Trigger::Failed(planned.task.name())
+            };
+            self.recalibrate_if_needed(date, after, &mut cal, &mut timing, on)?;
         }
         let Calibration {
             model,
@@ -411,18 +432,20 @@ impl Study<'_> {
     }
 
     /// When the last Motion Test (`cal.check`, run after `after`) is below the researcher's
-    /// threshold and the day has room, recalibrates: logs the reason, re-collects the weakest
-    /// gestures, retrains the arms that perform them on the whole day and checks again.
+    /// threshold, or the trial before it failed (if the study says so), and the day has room,
+    /// recalibrates: logs the reason, re-collects the weakest gestures, retrains the arms that
+    /// perform them on the whole day and checks again.
     fn recalibrate_if_needed(
         &mut self,
         date: NaiveDate,
-        after: &str,
+        after: Trigger<'_>,
         cal: &mut Calibration,
         timing: &mut DayTiming,
         on: &mut dyn FnMut(StudyEvent),
     ) -> Result<(), StudyError> {
         let accuracy = cal.check.totals.mean_realtime_accuracy;
-        if accuracy >= self.cfg.recalibrate_below
+        let failed = matches!(after, Trigger::Failed(_)) && self.cfg.recalibrate_after_failed_trial;
+        if (accuracy >= self.cfg.recalibrate_below && !failed)
             || cal.reasons.len() as u32 >= self.cfg.max_recalibrations
         {
             return Ok(());
@@ -438,10 +461,16 @@ impl Study<'_> {
             date,
             at_utc: now_utc(),
             reason,
-            note: format!(
-                "Motion Test mean real-time accuracy {:.0} % after {after}",
-                100.0 * accuracy
-            ),
+            note: match after {
+                Trigger::Check(what) => format!(
+                    "Motion Test mean real-time accuracy {:.0} % after {what}",
+                    100.0 * accuracy
+                ),
+                Trigger::Failed(task) => format!(
+                    "the participant could not complete {task} (Motion Test after it {:.0} %)",
+                    100.0 * accuracy
+                ),
+            },
         })?;
         let targeted = self.cfg.protocols.targeted.clone();
         let weakest = cal.check.online_accuracy();
