@@ -207,6 +207,34 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
     let after = active(&models);
     assert_eq!(after.len(), 2, "{models}");
     assert!(after.contains(&new_id) && !after.contains(&first_left));
+
+    // Fine-tuning starts from the active model: one epoch whose first batches are already
+    // right, where a fresh model's first epoch starts at chance (loss ≈ ln 3 = 1.1).
+    let tuned = json(bin(d).args([
+        "train",
+        "--user",
+        "p1",
+        "--arm",
+        "left",
+        "--fine-tune",
+        "--epochs",
+        "1",
+        "--format",
+        "json",
+    ]));
+    let left = arm(&tuned, "left");
+    assert_eq!(left["fine_tuned_from"], new_id, "{tuned}");
+    assert_eq!(left["previous_active"], new_id);
+    let loss = |a: &Value| a["train_loss"][0].as_f64().unwrap();
+    let fresh = arm(&again, "left");
+    assert!(fresh["fine_tuned_from"].is_null());
+    assert!(
+        loss(left) < 0.5 * loss(fresh),
+        "first-epoch loss fine-tuned {} against fresh {}",
+        loss(left),
+        loss(fresh)
+    );
+    assert!(accuracy(left) >= accuracy(fresh) - 0.05, "{tuned}");
 }
 
 #[test]

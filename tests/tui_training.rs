@@ -183,6 +183,22 @@ fn training_shows_progress_then_accuracy_and_accepting_activates_the_models() {
     for r in &stored {
         assert_eq!(active[&r.arm], r.model_id);
     }
+    // f fine-tunes the models just accepted, for one epoch
+    press(&mut a, KeyCode::Char('f'));
+    pump(&mut a, &rx, |a| a.training().progress().is_some());
+    assert!(screen(&a).contains("epoch 1/1"), "{}", screen(&a));
+    pump(&mut a, &rx, |a| a.training().phase() != &Phase::Running);
+    assert_eq!(a.training().phase(), &Phase::Done, "{}", screen(&a));
+    let tuned = a.training().stored().to_vec();
+    assert_eq!(tuned.len(), 2);
+    for r in &tuned {
+        assert_eq!(r.fine_tuned_from, Some(active[&r.arm]), "{r:?}");
+    }
+    let s = screen(&a);
+    assert!(
+        s.contains(&format!("fine-tuned from model {}", active[&Arm::Left])),
+        "{s}"
+    );
 }
 
 #[test]

@@ -119,7 +119,7 @@ pub fn recalibrate(a: &RecalibrateArgs, paths: &DataPaths) -> anyhow::Result<()>
     })?;
     let n = store.recalibrations(&a.user, Some(date))?.len();
     println!(
-        "recalibration logged for {} on {date} ({n} that day); for extra data of the worst gestures run sessions/targeted-recollection.toml",
+        "recalibration logged for {} on {date} ({n} that day); for extra data of the worst gestures run sessions/targeted-recollection.toml, then `train --fine-tune --epochs 1`",
         a.user
     );
     Ok(())

@@ -54,6 +54,11 @@ pub struct TrainArgs {
     /// Store the new models without making them active (the previous ones keep decoding).
     #[arg(long)]
     pub keep_previous: bool,
+    /// Start from each arm's active model instead of fresh weights (when it has the same
+    /// gestures and normalisation; otherwise that arm trains from scratch): after a targeted
+    /// re-collection, `--fine-tune --epochs 1` retrains in a third of the time.
+    #[arg(long)]
+    pub fine_tune: bool,
     #[arg(long, value_enum, default_value = "table")]
     pub format: OutputFormat,
 }
@@ -156,6 +161,7 @@ pub fn run(a: &TrainArgs, paths: &DataPaths) -> anyhow::Result<()> {
             ..TrainConfig::default()
         },
         activate: !a.keep_previous,
+        warm_start: a.fine_tune,
     };
     eprintln!("training {} for {date}", a.user);
     let (job, rx) = TrainingJob::spawn_with_channel(store, req)?;
@@ -168,10 +174,13 @@ pub fn run(a: &TrainArgs, paths: &DataPaths) -> anyhow::Result<()> {
         match ev {
             JobEvent::Train(e) => printer.show(&e),
             JobEvent::Stored(r) => eprintln!(
-                "stored {} arm model {} ({:.1} % held-out accuracy){}",
+                "stored {} arm model {} ({:.1} % held-out accuracy){}{}",
                 r.arm.name(),
                 r.model_id,
                 100.0 * r.metrics.test_accuracy,
+                r.fine_tuned_from
+                    .map(|id| format!(", fine-tuned from model {id}"))
+                    .unwrap_or_default(),
                 if r.activated { ", now active" } else { "" }
             ),
             JobEvent::Finished(r) => outcome = Some(r),
@@ -201,6 +210,7 @@ fn arm_json(r: &ArmReport) -> serde_json::Value {
         "model_id": r.model_id,
         "activated": r.activated,
         "previous_active": r.previous_active,
+        "fine_tuned_from": r.fine_tuned_from,
         "classes": r.classes.iter().map(|g| g.name()).collect::<Vec<_>>(),
         "windows_per_class": r.windows_per_class,
         "sessions": r.sessions,

@@ -12,16 +12,19 @@ use std::thread::JoinHandle;
 
 use chrono::{NaiveDate, SecondsFormat, Utc};
 
+use super::cnn::Cnn;
 use super::cnn::CnnError;
 use super::dataset::ArmDataset;
 use super::dataset::{
     DatasetError, arm_dataset, data_normalisation, mvc_normalisation, training_trials,
 };
+use super::trained::TrainedModel;
 use super::training::{TrainConfig, TrainError, TrainEvent, TrainedArm, train_arm};
 use crate::gesture::Gesture;
 use crate::signal::Arm;
 use crate::store::{
     ModelId, ModelMetrics, ModelRecord, Normalisation, SessionId, Store, StoreError, TrainingScope,
+    User,
 };
 
 /// Architecture tag stored with every model.
@@ -39,6 +42,12 @@ pub struct TrainRequest {
     pub config: TrainConfig,
     /// Make the model of the first scope active for its arm.
     pub activate: bool,
+    /// Fine-tune: start each arm from its active model instead of fresh weights, where that
+    /// model has the dataset's classes and normalisation (otherwise the arm trains from
+    /// scratch). For a recalibration's retraining: the day's model has already learnt the
+    /// day, so an epoch over the day with the re-collected trials adapts it in a third of the
+    /// time of the paper's three epochs from scratch.
+    pub warm_start: bool,
 }
 
 /// One stored model, as reported.
@@ -56,6 +65,8 @@ pub struct ArmReport {
     pub activated: bool,
     /// The arm's active model before this job.
     pub previous_active: Option<ModelId>,
+    /// The model this one was fine-tuned from ([`TrainRequest::warm_start`]).
+    pub fine_tuned_from: Option<ModelId>,
 }
 
 /// Everything a job stored.
@@ -136,6 +147,15 @@ pub fn run_training(
             )
         })
         .collect();
+    let starts: Vec<Option<(ModelId, Cnn)>> = if req.warm_start {
+        datasets
+            .iter()
+            .zip(&norms)
+            .map(|((_, ds), norm)| fine_tuning_start(store, &user, ds, norm))
+            .collect::<Result<_, _>>()?
+    } else {
+        vec![None; datasets.len()]
+    };
     let mut reports = Vec::new();
     // Two models at once, one core each, when there are two cores and two models to train: two
     // independent one-core trainings scale perfectly, a batch split across both cores does not.
@@ -144,7 +164,10 @@ pub fn run_training(
     let jobs: Vec<usize> = (0..datasets.len()).collect();
     for chunk in jobs.chunks(group) {
         let trained = train_group(
-            chunk.iter().map(|&i| (&datasets[i].1, &norms[i])).collect(),
+            chunk
+                .iter()
+                .map(|&i| (&datasets[i].1, &norms[i], starts[i].as_ref().map(|s| &s.1)))
+                .collect(),
             &req.config,
             cancel,
             on_event,
@@ -152,6 +175,7 @@ pub fn run_training(
         for (&i, trained) in chunk.iter().zip(trained) {
             let (scope, ds) = (&datasets[i].0, &datasets[i].1);
             let norm = norms[i];
+            let fine_tuned_from = starts[i].as_ref().map(|s| s.0);
             let trained = trained?;
             let weights = trained
                 .model
@@ -171,7 +195,10 @@ pub fn run_training(
                 scope: *scope,
                 sessions: ds.sessions.clone(),
                 seed: req.config.seed,
-                architecture: ARCHITECTURE.into(),
+                architecture: match fine_tuned_from {
+                    Some(id) => format!("{ARCHITECTURE}; fine-tuned from model {id}"),
+                    None => ARCHITECTURE.into(),
+                },
                 metrics: trained.metrics.clone(),
             };
             let model_id = store.add_model(record, &weights)?;
@@ -192,6 +219,7 @@ pub fn run_training(
                 metrics: trained.metrics,
                 activated: activate,
                 previous_active,
+                fine_tuned_from,
             };
             on_stored(&report);
             reports.push(report);
@@ -207,27 +235,53 @@ pub fn run_training(
     })
 }
 
-/// Trains each dataset of `group` (one, or two at once on one core each), forwarding every
-/// progress event to `on_event` on the calling thread.
+/// The arm's active model to fine-tune, if it has the dataset's classes and normalisation and
+/// its weights load (a model that does not is reported and the arm trains from scratch).
+fn fine_tuning_start(
+    store: &Store,
+    user: &User,
+    ds: &ArmDataset,
+    norm: &Normalisation,
+) -> Result<Option<(ModelId, Cnn)>, StoreError> {
+    let Some(&id) = user.active_model.get(&ds.arm) else {
+        return Ok(None);
+    };
+    let Some((record, weights)) = store.model(&user.id, ds.arm, id)? else {
+        return Ok(None);
+    };
+    if record.classes != ds.classes || record.normalisation != *norm {
+        return Ok(None);
+    }
+    match TrainedModel::from_stored(&record, &weights) {
+        Ok(model) => Ok(Some((id, model.cnn))),
+        Err(e) => {
+            tracing::warn!("not fine-tuning the {} arm: {e}", ds.arm.name());
+            Ok(None)
+        }
+    }
+}
+
+/// Trains each dataset of `group` (one, or two at once on one core each) from fresh weights or
+/// the given start, forwarding every progress event to `on_event` on the calling thread.
 fn train_group(
-    group: Vec<(&ArmDataset, &Normalisation)>,
+    group: Vec<(&ArmDataset, &Normalisation, Option<&Cnn>)>,
     cfg: &TrainConfig,
     cancel: &AtomicBool,
     on_event: &mut dyn FnMut(TrainEvent),
 ) -> Vec<Result<TrainedArm, TrainError>> {
-    if let [(ds, norm)] = group[..] {
-        return vec![train_arm(ds, norm, cfg, cancel, on_event)];
+    if let [(ds, norm, start)] = group[..] {
+        return vec![train_arm(ds, norm, start.cloned(), cfg, cancel, on_event)];
     }
     let one_core = TrainConfig { threads: 1, ..*cfg };
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
         let handles: Vec<_> = group
             .iter()
-            .map(|&(ds, norm)| {
+            .map(|&(ds, norm, start)| {
                 let tx = tx.clone();
                 let cfg = &one_core;
                 s.spawn(move || {
-                    train_arm(ds, norm, cfg, cancel, &mut |e| {
+                    train_arm(ds, norm, start.cloned(), cfg, cancel, &mut |e| {
                         let _ = tx.send(e);
                     })
                 })
@@ -240,7 +294,7 @@ fn train_group(
         handles
             .into_iter()
             .zip(&group)
-            .map(|(h, (ds, _))| h.join().unwrap_or(Err(TrainError::Crashed { arm: ds.arm })))
+            .map(|(h, (ds, _, _))| h.join().unwrap_or(Err(TrainError::Crashed { arm: ds.arm })))
             .collect()
     })
 }

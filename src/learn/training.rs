@@ -206,11 +206,13 @@ pub fn confusion_matrix(n_classes: usize, truth: &[u32], predicted: &[u32]) -> V
     m
 }
 
-/// Trains one arm. `on_event` is called from this thread; training stops with
+/// Trains one arm, from fresh weights or from `start` (fine-tuning; a start with another number
+/// of classes is not used). `on_event` is called from this thread; training stops with
 /// [`TrainError::Cancelled`] within one batch of `cancel` being set.
 pub fn train_arm(
     ds: &ArmDataset,
     norm: &Normalisation,
+    start: Option<Cnn>,
     cfg: &TrainConfig,
     cancel: &AtomicBool,
     on_event: &mut dyn FnMut(TrainEvent),
@@ -237,7 +239,10 @@ pub fn train_arm(
         test_windows: test.len(),
     });
     let inputs = Inputs::new(ds, norm);
-    let model = Cnn::new(ds.classes.len(), cfg.seed);
+    let model = match start {
+        Some(m) if m.n_classes() == ds.classes.len() => m,
+        _ => Cnn::new(ds.classes.len(), cfg.seed),
+    };
     let mut trainer = Trainer::new(model, cfg.adam, cfg.threads.max(1));
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x0ba7_c4e5);
     let batches = train.len().div_ceil(cfg.batch_size);

@@ -82,6 +82,9 @@ pub struct StudyConfig {
     /// (the paper: "when online performance degraded"; a Motion Test of a few seconds per
     /// gesture misses a decoder that misreads one window in ten, which a failed task shows).
     pub recalibrate_after_failed_trial: bool,
+    /// A recalibration fine-tunes the arm's active model for this many epochs on the whole day
+    /// (`None`: trains it from scratch for the paper's three).
+    pub recalibration_fine_tune_epochs: Option<u32>,
     /// Task trials end unfinished after this long, s (the paper's longest task took 754 s).
     pub task_time_limit_s: f64,
     /// Cores for training (1 or 2).
@@ -122,6 +125,7 @@ impl StudyConfig {
             recalibrate_below: 0.85,
             max_recalibrations: 4,
             recalibrate_after_failed_trial: true,
+            recalibration_fine_tune_epochs: Some(1),
             task_time_limit_s: 600.0,
             train_threads: 2,
             protocols: StudyProtocols::default(),
@@ -348,7 +352,7 @@ impl Study<'_> {
             }
             Ok::<_, StudyError>(())
         })?;
-        let model = timed(&mut timing.training_s, || self.train(date, &[], on))?;
+        let model = timed(&mut timing.training_s, || self.train(date, &[], None, on))?;
         let check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
         let mut cal = Calibration {
             motion_acc: vec![check.totals.mean_realtime_accuracy],
@@ -480,7 +484,10 @@ impl Study<'_> {
         })?;
         cal.sessions += 1;
         // only the arms with new gestures' data get a new model; the other keeps its own
-        let retrained = timed(&mut timing.training_s, || self.train(date, &arms, on))?;
+        let fine_tune = self.cfg.recalibration_fine_tune_epochs;
+        let retrained = timed(&mut timing.training_s, || {
+            self.train(date, &arms, fine_tune, on)
+        })?;
         cal.model.arms.retain(|a| !arms.contains(&a.arm));
         cal.model.arms.extend(retrained.arms);
         cal.model.arms.sort_by_key(|a| a.arm);
@@ -609,14 +616,16 @@ impl Study<'_> {
     }
 
     /// Today's models for `arms` (every arm when empty) from all of today's collection
-    /// sessions, activated.
+    /// sessions, activated: from scratch, or fine-tuning the active ones for the given epochs.
     fn train(
         &mut self,
         date: NaiveDate,
         arms: &[Arm],
+        fine_tune_epochs: Option<u32>,
         on: &mut dyn FnMut(StudyEvent),
     ) -> Result<DayReport, StudyError> {
         let day = self.day;
+        let defaults = TrainConfig::default();
         let req = TrainRequest {
             user: self.cfg.user.clone(),
             date,
@@ -625,9 +634,11 @@ impl Study<'_> {
             config: TrainConfig {
                 threads: self.cfg.train_threads,
                 seed: self.next_seed(),
-                ..TrainConfig::default()
+                epochs: fine_tune_epochs.unwrap_or(defaults.epochs),
+                ..defaults
             },
             activate: true,
+            warm_start: fine_tune_epochs.is_some(),
         };
         let mut last = BTreeMap::new();
         let report = run_training(

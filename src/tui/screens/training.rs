@@ -26,6 +26,10 @@ use crate::tui::theme;
 const KEYS: &[(&str, &str)] = &[
     ("Enter", "train today's models (both arms)"),
     ("c", "with today's and earlier days' data (cumulative)"),
+    (
+        "f",
+        "fine-tune the active models, 1 epoch (after a targeted re-collection)",
+    ),
     ("x", "cancel training"),
     ("a", "accept the new models (they decode from now on)"),
     ("k", "keep the previous models"),
@@ -64,6 +68,8 @@ pub struct TrainingScreen {
     stored: Vec<ArmReport>,
     note: Option<String>,
     scope: TrainingScope,
+    /// Fine-tune the active models for one epoch instead of training from scratch.
+    fine_tune: bool,
 }
 
 impl Default for TrainingScreen {
@@ -76,6 +82,7 @@ impl Default for TrainingScreen {
             stored: Vec::new(),
             note: None,
             scope: TrainingScope::Today,
+            fine_tune: false,
         }
     }
 }
@@ -128,8 +135,12 @@ impl TrainingScreen {
                 date: ctx.setup.today,
                 scopes: vec![self.scope],
                 arms: Vec::new(),
-                config: TrainConfig::default(),
+                config: TrainConfig {
+                    epochs: if self.fine_tune { 1 } else { 3 },
+                    ..TrainConfig::default()
+                },
                 activate: false,
+                warm_start: self.fine_tune,
             };
             TrainingJob::spawn(store, req, move |e| {
                 let ev = AppEvent::Training(e);
@@ -192,11 +203,15 @@ impl TrainingScreen {
             }
             (KeyCode::Char('x'), Phase::Running) => self.leave(),
             (KeyCode::Enter, p) if *p != Phase::Running && *p != Phase::Done => {
-                self.scope = TrainingScope::Today;
+                (self.scope, self.fine_tune) = (TrainingScope::Today, false);
                 self.start(ctx);
             }
             (KeyCode::Char('c'), p) if *p != Phase::Running && *p != Phase::Done => {
-                self.scope = TrainingScope::Cumulative;
+                (self.scope, self.fine_tune) = (TrainingScope::Cumulative, false);
+                self.start(ctx);
+            }
+            (KeyCode::Char('f'), p) if *p != Phase::Running && *p != Phase::Done => {
+                (self.scope, self.fine_tune) = (TrainingScope::Today, true);
                 self.start(ctx);
             }
             (KeyCode::Char('a'), Phase::Done) => self.accept(ctx),
@@ -234,7 +249,8 @@ impl TrainingScreen {
         }
         let (text, style): (String, Style) = match &self.phase {
             Phase::Ready => (
-                "Enter trains today's models · c with earlier days too".into(),
+                "Enter trains today's models · c with earlier days · f fine-tunes the active"
+                    .into(),
                 theme::key(),
             ),
             Phase::Running => ("training… x cancels".into(), theme::warn()),
@@ -283,6 +299,12 @@ impl TrainingScreen {
             ),
             theme::dim(),
         ));
+        if let Some(id) = r.fine_tuned_from {
+            l.push(Line::styled(
+                format!("fine-tuned from model {id}"),
+                theme::dim(),
+            ));
+        }
         let short = |g: &crate::gesture::Gesture| g.short_name();
         let mut head = format!("{:>8}", "");
         for g in &r.classes {
