@@ -12,7 +12,7 @@ use myoteleop::paths::DataPaths;
 use myoteleop::protocol::{Protocol, builtin};
 use myoteleop::signal::Arm;
 use myoteleop::store::{Phase, Store};
-use myoteleop::study::{StudyConfig, StudyProtocols, run_study};
+use myoteleop::study::{StudyConfig, StudyOutcome, StudyProtocols, run_study};
 use serde_json::Value;
 
 /// A shipped protocol's text with fewer sets and short phases (cue 0.5 s, hold 1.5 s keeping 1 s).
@@ -133,19 +133,22 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
     assert_eq!(out.summary.spearman_day_vs_cup_time.n, n_cup);
 }
 
-/// A researcher who finds the Motion Test after the day's training below their threshold
-/// recalibrates before the first task, as after a trial: here every check counts as failed and
-/// one recalibration a day is allowed, so the one there is must be the morning's.
-#[test]
-fn a_failed_check_after_training_recalibrates_before_the_first_task() {
+/// One simulated day of `user` (seed 5, one collection session) with at most one
+/// recalibration, trials limited to `time_limit_s` and a Motion Test below `recalibrate_below`
+/// failing: the store (in the returned directory), the outcome and the steps announced.
+fn one_day_one_recalibration(
+    user: &str,
+    time_limit_s: f64,
+    recalibrate_below: f64,
+) -> (tempfile::TempDir, Store, StudyOutcome, Vec<String>) {
     let dir = tempfile::tempdir().unwrap();
     let paths = paths(dir.path());
     let store = Store::open(&paths.db).unwrap();
-    let mut cfg = StudyConfig::paper("p-morning", 5, "2026-03-02".parse().unwrap());
+    let mut cfg = StudyConfig::paper(user, 5, "2026-03-02".parse().unwrap());
     cfg.days = 1;
     cfg.collection_sessions = 1;
-    cfg.task_time_limit_s = 15.0;
-    cfg.recalibrate_below = 1.01;
+    cfg.task_time_limit_s = time_limit_s;
+    cfg.recalibrate_below = recalibrate_below;
     cfg.max_recalibrations = 1;
     cfg.protocols = protocols();
     let mut steps = Vec::new();
@@ -155,6 +158,15 @@ fn a_failed_check_after_training_recalibrates_before_the_first_task() {
         }
     })
     .unwrap();
+    (dir, store, out, steps)
+}
+
+/// A researcher who finds the Motion Test after the day's training below their threshold
+/// recalibrates before the first task, as after a trial: here every check counts as failed and
+/// one recalibration a day is allowed, so the one there is must be the morning's.
+#[test]
+fn a_failed_check_after_training_recalibrates_before_the_first_task() {
+    let (_dir, store, out, steps) = one_day_one_recalibration("p-morning", 15.0, 1.01);
     let d = &out.days[0];
     assert_eq!(d.recalibrations, 1);
     assert_eq!(d.collection_sessions, 2);
@@ -180,23 +192,7 @@ fn a_failed_check_after_training_recalibrates_before_the_first_task() {
 /// time, so the day's one recalibration must follow its first trial.
 #[test]
 fn a_failed_trial_recalibrates_though_the_motion_test_passes() {
-    let dir = tempfile::tempdir().unwrap();
-    let paths = paths(dir.path());
-    let store = Store::open(&paths.db).unwrap();
-    let mut cfg = StudyConfig::paper("p-failed", 5, "2026-03-02".parse().unwrap());
-    cfg.days = 1;
-    cfg.collection_sessions = 1;
-    cfg.task_time_limit_s = 3.0;
-    cfg.recalibrate_below = 0.0;
-    cfg.max_recalibrations = 1;
-    cfg.protocols = protocols();
-    let mut steps = Vec::new();
-    let out = run_study(&store, &paths, &cfg, &mut |e| {
-        if let myoteleop::study::StudyEvent::Step { what, .. } = e {
-            steps.push(what);
-        }
-    })
-    .unwrap();
+    let (_dir, store, out, steps) = one_day_one_recalibration("p-failed", 3.0, 0.0);
     let d = &out.days[0];
     assert!(!d.tasks.is_empty() && d.tasks.iter().all(|t| !t.completed));
     assert_eq!(d.recalibrations, 1);

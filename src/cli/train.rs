@@ -173,6 +173,15 @@ pub fn run(a: &TrainArgs, paths: &DataPaths) -> anyhow::Result<()> {
     for ev in rx {
         match ev {
             JobEvent::Train(e) => printer.show(&e),
+            JobEvent::Stored(r) if a.fine_tune && r.fine_tuned_from.is_none() => eprintln!(
+                "stored {} arm model {} ({:.1} % held-out accuracy){}: trained from scratch, as \
+                 the arm has no active model with these gestures and this normalisation to \
+                 fine-tune",
+                r.arm.name(),
+                r.model_id,
+                100.0 * r.metrics.test_accuracy,
+                if r.activated { ", now active" } else { "" }
+            ),
             JobEvent::Stored(r) => eprintln!(
                 "stored {} arm model {} ({:.1} % held-out accuracy){}{}",
                 r.arm.name(),
