@@ -173,25 +173,24 @@ pub fn run(a: &TrainArgs, paths: &DataPaths) -> anyhow::Result<()> {
     for ev in rx {
         match ev {
             JobEvent::Train(e) => printer.show(&e),
-            JobEvent::Stored(r) if a.fine_tune && r.fine_tuned_from.is_none() => eprintln!(
-                "stored {} arm model {} ({:.1} % held-out accuracy){}: trained from scratch, as \
-                 the arm has no active model with these gestures and this normalisation to \
-                 fine-tune",
-                r.arm.name(),
-                r.model_id,
-                100.0 * r.metrics.test_accuracy,
-                if r.activated { ", now active" } else { "" }
-            ),
-            JobEvent::Stored(r) => eprintln!(
-                "stored {} arm model {} ({:.1} % held-out accuracy){}{}",
-                r.arm.name(),
-                r.model_id,
-                100.0 * r.metrics.test_accuracy,
-                r.fine_tuned_from
-                    .map(|id| format!(", fine-tuned from model {id}"))
-                    .unwrap_or_default(),
-                if r.activated { ", now active" } else { "" }
-            ),
+            JobEvent::Stored(r) => {
+                let (tuned, scratch) = match r.fine_tuned_from {
+                    Some(id) => (format!(", fine-tuned from model {id}"), ""),
+                    None if a.fine_tune => (
+                        String::new(),
+                        ": trained from scratch, as the arm has no active model with these \
+                         gestures and this normalisation to fine-tune",
+                    ),
+                    None => (String::new(), ""),
+                };
+                eprintln!(
+                    "stored {} arm model {} ({:.1} % held-out accuracy){tuned}{}{scratch}",
+                    r.arm.name(),
+                    r.model_id,
+                    100.0 * r.metrics.test_accuracy,
+                    if r.activated { ", now active" } else { "" }
+                );
+            }
             JobEvent::Finished(r) => outcome = Some(r),
         }
     }

@@ -156,6 +156,9 @@ pub fn run_training(
     } else {
         vec![None; datasets.len()]
     };
+    // the ids stay for the records; each start model moves into its training
+    let (start_ids, mut start_models): (Vec<_>, Vec<_>) =
+        starts.into_iter().map(Option::unzip).unzip();
     let mut reports = Vec::new();
     // Two models at once, one core each, when there are two cores and two models to train: two
     // independent one-core trainings scale perfectly, a batch split across both cores does not.
@@ -166,7 +169,7 @@ pub fn run_training(
         let trained = train_group(
             chunk
                 .iter()
-                .map(|&i| (&datasets[i].1, &norms[i], starts[i].as_ref().map(|s| &s.1)))
+                .map(|&i| (&datasets[i].1, &norms[i], start_models[i].take()))
                 .collect(),
             &req.config,
             cancel,
@@ -175,7 +178,7 @@ pub fn run_training(
         for (&i, trained) in chunk.iter().zip(trained) {
             let (scope, ds) = (&datasets[i].0, &datasets[i].1);
             let norm = norms[i];
-            let fine_tuned_from = starts[i].as_ref().map(|s| s.0);
+            let fine_tuned_from = start_ids[i];
             let trained = trained?;
             let weights = trained
                 .model
@@ -264,24 +267,27 @@ fn fine_tuning_start(
 /// Trains each dataset of `group` (one, or two at once on one core each) from fresh weights or
 /// the given start, forwarding every progress event to `on_event` on the calling thread.
 fn train_group(
-    group: Vec<(&ArmDataset, &Normalisation, Option<&Cnn>)>,
+    mut group: Vec<(&ArmDataset, &Normalisation, Option<Cnn>)>,
     cfg: &TrainConfig,
     cancel: &AtomicBool,
     on_event: &mut dyn FnMut(TrainEvent),
 ) -> Vec<Result<TrainedArm, TrainError>> {
-    if let [(ds, norm, start)] = group[..] {
-        return vec![train_arm(ds, norm, start.cloned(), cfg, cancel, on_event)];
+    if group.len() == 1
+        && let Some((ds, norm, start)) = group.pop()
+    {
+        return vec![train_arm(ds, norm, start, cfg, cancel, on_event)];
     }
     let one_core = TrainConfig { threads: 1, ..*cfg };
+    let arms: Vec<Arm> = group.iter().map(|(ds, _, _)| ds.arm).collect();
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
         let handles: Vec<_> = group
-            .iter()
-            .map(|&(ds, norm, start)| {
+            .into_iter()
+            .map(|(ds, norm, start)| {
                 let tx = tx.clone();
                 let cfg = &one_core;
                 s.spawn(move || {
-                    train_arm(ds, norm, start.cloned(), cfg, cancel, &mut |e| {
+                    train_arm(ds, norm, start, cfg, cancel, &mut |e| {
                         let _ = tx.send(e);
                     })
                 })
@@ -293,8 +299,8 @@ fn train_group(
         }
         handles
             .into_iter()
-            .zip(&group)
-            .map(|(h, (ds, _, _))| h.join().unwrap_or(Err(TrainError::Crashed { arm: ds.arm })))
+            .zip(arms)
+            .map(|(h, arm)| h.join().unwrap_or(Err(TrainError::Crashed { arm })))
             .collect()
     })
 }

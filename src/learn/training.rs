@@ -18,6 +18,11 @@ use super::splits::{Splits, WindowRef, split};
 use crate::signal::{Arm, CHANNELS_PER_ARM};
 use crate::store::{ModelMetrics, Normalisation};
 
+/// Epochs of a fine-tuning after a targeted re-collection: the active model has learnt the
+/// day, so one pass over the day with the new trials adapts it (a third of the paper's three
+/// epochs from scratch).
+pub const FINE_TUNE_EPOCHS: u32 = 1;
+
 /// Training settings. Defaults are the paper's (3 epochs) and PyTorch's Adam.
 #[derive(Debug, Clone, Copy)]
 pub struct TrainConfig {

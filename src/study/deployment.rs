@@ -36,7 +36,7 @@ use crate::control::MotionSpeeds;
 use crate::gesture::Gesture;
 use crate::learn::dataset::{is_training_session, training_trials};
 use crate::learn::job::{DayReport, TrainRequest, run_training};
-use crate::learn::training::{TrainConfig, TrainEvent};
+use crate::learn::training::{FINE_TUNE_EPOCHS, TrainConfig, TrainEvent};
 use crate::learn::vocabulary::{Analysis, DecisionContext, evaluate_override};
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
 use crate::live::{LiveRunner, LiveSetup, LiveUpdate, TimeBase};
@@ -125,7 +125,7 @@ impl StudyConfig {
             recalibrate_below: 0.85,
             max_recalibrations: 4,
             recalibrate_after_failed_trial: true,
-            recalibration_fine_tune_epochs: Some(1),
+            recalibration_fine_tune_epochs: Some(FINE_TUNE_EPOCHS),
             task_time_limit_s: 600.0,
             train_threads: 2,
             protocols: StudyProtocols::default(),

@@ -14,7 +14,7 @@ use ratatui::widgets::{Block, Gauge, Paragraph, Wrap};
 
 use crate::learn::dataset::is_training_session;
 use crate::learn::job::{ArmReport, JobEvent, TrainRequest, TrainingJob};
-use crate::learn::training::{TrainConfig, TrainEvent, TrainProgress};
+use crate::learn::training::{FINE_TUNE_EPOCHS, TrainConfig, TrainEvent, TrainProgress};
 use crate::signal::Arm;
 use crate::store::TrainingScope;
 use crate::tui::app::Message;
@@ -136,7 +136,11 @@ impl TrainingScreen {
                 scopes: vec![self.scope],
                 arms: Vec::new(),
                 config: TrainConfig {
-                    epochs: if self.fine_tune { 1 } else { 3 },
+                    epochs: if self.fine_tune {
+                        FINE_TUNE_EPOCHS
+                    } else {
+                        TrainConfig::default().epochs
+                    },
                     ..TrainConfig::default()
                 },
                 activate: false,
