@@ -28,6 +28,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::outcome::{DayOutcome, DayTiming, StudyOutcome, Summary, TaskOutcome};
 use super::practice::Skill;
 use super::schedule::{DayPlan, PlannedTask, day_plan};
+use super::usual::{Slower, UsualTimes};
 use super::wear::Wear;
 use super::workload::{Experience, Load, answer};
 use crate::autonomy::navigate::home_map_dir;
@@ -82,6 +83,10 @@ pub struct StudyConfig {
     /// (the paper: "when online performance degraded"; a Motion Test of a few seconds per
     /// gesture misses a decoder that misreads one window in ten, which a failed task shows).
     pub recalibrate_after_failed_trial: bool,
+    /// A completed task trial that took more than this many times the participant's usual time
+    /// for it (`study::usual`: the median of at least two earlier completed trials of the task,
+    /// condition and phase) also makes the researcher recalibrate; `None`: never.
+    pub recalibrate_slower_than: Option<f64>,
     /// A recalibration fine-tunes the arm's active model for this many epochs on the whole day
     /// (`None`: trains it from scratch for the paper's three).
     pub recalibration_fine_tune_epochs: Option<u32>,
@@ -125,6 +130,7 @@ impl StudyConfig {
             recalibrate_below: 0.85,
             max_recalibrations: 4,
             recalibrate_after_failed_trial: true,
+            recalibrate_slower_than: Some(SLOWER_THAN_USUAL),
             recalibration_fine_tune_epochs: Some(FINE_TUNE_EPOCHS),
             task_time_limit_s: 600.0,
             train_threads: 2,
@@ -216,6 +222,7 @@ pub fn run_study(
         seeds: 0,
         wear: Wear::don(crate::signal::sim::Donning::nominal(), cfg.seed),
         day: 0,
+        usual: UsualTimes::default(),
     };
     let mut days = Vec::new();
     for day in cfg.first_day..=cfg.days {
@@ -239,6 +246,12 @@ pub fn run_study(
     })
 }
 
+/// A trial half again as long as usual makes the researcher recalibrate. The cup task's
+/// trial-to-trial spread under teleoperation was about a quarter of its mean (204 ± 48 s in
+/// the 44cce79 run), so one and a half times the median is about two spreads above it: a
+/// trial anyone watching would call slow, not one of the usual ups and downs.
+pub const SLOWER_THAN_USUAL: f64 = 1.5;
+
 /// What the researcher's look at online control followed.
 #[derive(Debug, Clone, Copy)]
 enum Trigger<'a> {
@@ -246,6 +259,8 @@ enum Trigger<'a> {
     Check(&'a str),
     /// The task trial of this task ended without being completed.
     Failed(&'a str),
+    /// The task trial of this task was completed but took far longer than usual.
+    Slow(&'a str, Slower),
 }
 
 /// The day's calibration state: the active models, the last Motion Test and what the
@@ -287,6 +302,8 @@ struct Study<'a> {
     seeds: u64,
     wear: Wear,
     day: u32,
+    /// The completed trials' times, for "slower than usual".
+    usual: UsualTimes,
 }
 
 impl Study<'_> {
@@ -389,10 +406,21 @@ impl Study<'_> {
             // the researcher's check of online control
             cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
             cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
-            let after = if trial.completed {
-                Trigger::Check(planned.task.name())
-            } else {
-                Trigger::Failed(planned.task.name())
+            let slower = match self.cfg.recalibrate_slower_than {
+                Some(factor) if trial.completed => self.usual.compare_and_record(
+                    planned.task,
+                    planned.condition,
+                    plan.phase,
+                    trial.time_s,
+                    factor,
+                ),
+                _ => None,
+            };
+            let name = planned.task.name();
+            let after = match (trial.completed, slower) {
+                (false, _) => Trigger::Failed(name),
+                (true, Some(slower)) => Trigger::Slow(name, slower),
+                (true, None) => Trigger::Check(name),
             };
             self.recalibrate_if_needed(date, after, &mut cal, &mut timing, on)?;
         }
@@ -436,7 +464,8 @@ impl Study<'_> {
     }
 
     /// When the last Motion Test (`cal.check`, run after `after`) is below the researcher's
-    /// threshold, or the trial before it failed (if the study says so), and the day has room,
+    /// threshold, or the trial before it failed or took far longer than usual (if the study
+    /// says so), and the day has room,
     /// recalibrates: logs the reason, re-collects the weakest gestures, retrains the arms that
     /// perform them on the whole day and checks again.
     fn recalibrate_if_needed(
@@ -449,7 +478,8 @@ impl Study<'_> {
     ) -> Result<(), StudyError> {
         let accuracy = cal.check.totals.mean_realtime_accuracy;
         let failed = matches!(after, Trigger::Failed(_)) && self.cfg.recalibrate_after_failed_trial;
-        if (accuracy >= self.cfg.recalibrate_below && !failed)
+        let slow = matches!(after, Trigger::Slow(..));
+        if (accuracy >= self.cfg.recalibrate_below && !failed && !slow)
             || cal.reasons.len() as u32 >= self.cfg.max_recalibrations
         {
             return Ok(());
@@ -472,6 +502,12 @@ impl Study<'_> {
                 ),
                 Trigger::Failed(task) => format!(
                     "the participant could not complete {task} (Motion Test after it {:.0} %)",
+                    100.0 * accuracy
+                ),
+                Trigger::Slow(task, Slower { time_s, usual_s }) => format!(
+                    "{task} took {time_s:.0} s, {:.1}× the participant's usual {usual_s:.0} s \
+                     (Motion Test after it {:.0} %)",
+                    time_s / usual_s,
                     100.0 * accuracy
                 ),
             },

@@ -12,6 +12,7 @@ pub mod practice;
 pub mod schedule;
 pub mod stream_time;
 pub mod task_pilot;
+pub mod usual;
 pub mod wear;
 pub mod workload;
 
