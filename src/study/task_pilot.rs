@@ -17,7 +17,7 @@ use crate::control::{Mode, ModeMapping};
 use crate::robot::grasp::Held;
 use crate::robot::tasks::plan::reach_errors;
 use crate::robot::tasks::{ArmTarget, BaseTarget, Subgoal, Task, TaskId, Tool, library};
-use crate::robot::{Dof, ObjectId, Robot, SimRobot, kinematics};
+use crate::robot::{Dof, ObjectId, Robot, SimRobot, home, kinematics};
 
 use super::pilot::{AxisGoal, ScriptedPilot};
 
@@ -226,6 +226,34 @@ fn retract() -> Subgoal {
         tol_rad: pilot_tolerance(Dof::WristYaw),
         ..ArmTarget::default()
     })
+}
+
+/// How far a fresh plan first raises the gripper when it is over furniture (m), before it folds
+/// the arm and wrist back and only then lowers the lift. Every plan opens with the trial's
+/// stow pose (lift down, arm in, wrist turned back), made for the start of a trial, and the
+/// pilot works the lift first: a fresh plan after a grasp that closed on nothing at the kitchen
+/// table lowered the gripper, still out, into the table, where the manipulator guard held the
+/// lift for 450 s of a replayed trial. A user lifts the hand clear and folds it first.
+const CLEAR_OF_FURNITURE_M: f64 = 0.10;
+
+/// A gripper this close above a furniture top (or below it, beside its edge), within this of
+/// its footprint, is "at the furniture" (m).
+const AT_FURNITURE_M: f64 = 0.15;
+
+/// The lift that takes the gripper clear of the furniture it is at, if it is at any.
+fn lift_clear_of_furniture(sim: &SimRobot) -> Option<f64> {
+    let st = sim.state();
+    let g = kinematics::forward(&st.base, &st.joints).grasp_centre();
+    let near = |lo: f64, hi: f64, v: f64| (lo - AT_FURNITURE_M..=hi + AT_FURNITURE_M).contains(&v);
+    let at = home::STATIC_BOXES.iter().any(|b| {
+        let (lo, hi) = (b.aabb.min, b.aabb.max);
+        b.kind == home::Kind::Furniture
+            && near(lo[0], hi[0], g.x)
+            && near(lo[1], hi[1], g.y)
+            && near(hi[2], hi[2], g.z)
+    });
+    let top = Dof::Lift.limits().range.map_or(f64::INFINITY, |r| r.1);
+    at.then(|| (st.joints.lift_m + CLEAR_OF_FURNITURE_M).min(top))
 }
 
 /// A turn of the base off the plan's heading (rad) that the user squares up when the LiDAR
@@ -1042,7 +1070,24 @@ impl TaskPilot {
 
     /// Starts over with `plan`, the task planned afresh from the scene as it is now (at most
     /// [`MAX_REGRASPS`] a trial).
-    fn start_over(&mut self, plan: Vec<Subgoal>, sim: &SimRobot) {
+    fn start_over(&mut self, mut plan: Vec<Subgoal>, sim: &SimRobot) {
+        if let Some(lift_m) = lift_clear_of_furniture(sim) {
+            // lift clear, fold the arm and wrist up there, then the plan's pose lowers them
+            let clear = Subgoal::PoseArm(ArmTarget {
+                lift_m: Some(lift_m),
+                tol_m: pilot_tolerance(Dof::Lift),
+                tol_rad: pilot_tolerance(Dof::WristYaw),
+                ..ArmTarget::default()
+            });
+            let fold = match plan.first() {
+                Some(Subgoal::PoseArm(stow)) => Some(Subgoal::PoseArm(ArmTarget {
+                    lift_m: None,
+                    ..*stow
+                })),
+                _ => None,
+            };
+            plan.splice(0..0, std::iter::once(clear).chain(fold));
+        }
         self.plan = plan;
         self.held_at_plan = sim.held_object();
         self.done = 0;
@@ -1160,9 +1205,10 @@ impl TaskPilot {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::kinematics::BasePose;
+    use crate::robot::kinematics::{BasePose, JointState};
     use crate::robot::sim::SimConfig;
     use crate::robot::tasks::Purpose;
+    use std::f64::consts::FRAC_PI_2;
 
     /// A robot at the origin turned `heading_rad` from +x, and a grasp-centre reach that needs
     /// `arm_m` of extension from the origin facing +x (the arm reaches towards −y), at a height
@@ -1193,6 +1239,42 @@ mod tests {
             purpose: Purpose::Reach,
         };
         (sim, reach)
+    }
+
+    #[test]
+    fn a_fresh_plan_lifts_a_gripper_at_a_table_clear_first() {
+        // where a replayed kitchen trial's grasp closed on nothing: beside the kitchen table,
+        // facing north, the arm (towards the robot's right: east) over the table's west edge
+        let at_table = |lift_m: f64| {
+            SimRobot::with_config(&SimConfig {
+                base: BasePose::new(7.70, 2.42, FRAC_PI_2),
+                joints: JointState {
+                    lift_m,
+                    arm_m: 0.034,
+                    wrist_yaw_rad: 0.0,
+                    wrist_pitch_rad: 0.0,
+                    ..JointState::default()
+                },
+                ..SimConfig::default()
+            })
+            .expect("robot")
+        };
+        // the grasp centre is 14 cm above the lift's height with the wrist level: 0.79 m, just
+        // above the 0.75 m top, where the can was
+        let sim = at_table(0.65);
+        let g = kinematics::forward(&sim.state().base, &sim.state().joints).grasp_centre();
+        let table = home::static_box("kitchen-table").expect("the kitchen table");
+        assert!(
+            g.x > table.aabb.min[0] - 0.15 && g.x < table.aabb.min[0] + 0.3,
+            "{g:?}"
+        );
+        assert!((g.z - table.aabb.max[2]).abs() < 0.15, "{g:?}");
+        let lift = lift_clear_of_furniture(&sim).expect("at the table");
+        assert!((lift - 0.75).abs() < 1e-9, "{lift}");
+        // high above the table, and stowed in the bedroom: nothing to clear
+        assert_eq!(lift_clear_of_furniture(&at_table(1.05)), None);
+        let stowed = SimRobot::with_config(&SimConfig::default()).expect("robot");
+        assert_eq!(lift_clear_of_furniture(&stowed), None);
     }
 
     #[test]
