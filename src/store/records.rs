@@ -86,7 +86,7 @@ impl User {
 }
 
 /// Study phase of a day: exploratory (symmetric vocabulary) or standardized (the paper's 5 + 3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Phase {
     Exploratory,

@@ -11,6 +11,8 @@
 
 use std::collections::BTreeMap;
 
+use statrs::statistics::{Data, Median};
+
 use crate::autonomy::Condition;
 use crate::robot::tasks::TaskId;
 use crate::store::Phase;
@@ -29,11 +31,7 @@ pub struct Slower {
 /// The completed trials' times, by task, condition and phase.
 #[derive(Debug, Clone, Default)]
 pub struct UsualTimes {
-    times_s: BTreeMap<(TaskId, Condition, bool), Vec<f64>>,
-}
-
-fn key(task: TaskId, condition: Condition, phase: Phase) -> (TaskId, Condition, bool) {
-    (task, condition, phase == Phase::Standardized)
+    times_s: BTreeMap<(TaskId, Condition, Phase), Vec<f64>>,
 }
 
 impl UsualTimes {
@@ -47,25 +45,14 @@ impl UsualTimes {
         time_s: f64,
         factor: f64,
     ) -> Option<Slower> {
-        let earlier = self.times_s.entry(key(task, condition, phase)).or_default();
-        let usual_s = median(earlier).filter(|_| earlier.len() >= MIN_EARLIER_TRIALS);
+        let earlier = self.times_s.entry((task, condition, phase)).or_default();
+        let usual_s =
+            (earlier.len() >= MIN_EARLIER_TRIALS).then(|| Data::new(earlier.clone()).median());
         if time_s.is_finite() {
             earlier.push(time_s);
         }
         let usual_s = usual_s?;
         (time_s > factor * usual_s).then_some(Slower { time_s, usual_s })
-    }
-}
-
-/// The median (mean of the middle two for an even count), `None` when empty.
-fn median(xs: &[f64]) -> Option<f64> {
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    match n {
-        0 => None,
-        _ if n % 2 == 1 => Some(v[n / 2]),
-        _ => Some(0.5 * (v[n / 2 - 1] + v[n / 2])),
     }
 }
 
@@ -117,12 +104,5 @@ mod tests {
             u.compare_and_record(CUP, Condition::Teleop, Phase::Exploratory, 400.0, 1.5)
                 .is_some()
         );
-    }
-
-    #[test]
-    fn median_of_odd_and_even_counts() {
-        assert_eq!(median(&[]), None);
-        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
     }
 }
