@@ -129,7 +129,9 @@ fn live_snapshot() -> LiveSnapshot {
             align: myoteleop::autonomy::assist::AlignState::Idle,
             nav: myoteleop::autonomy::assist::NavState::Idle,
             auto_mode: None,
+            arm_guard: Vec::new(),
         },
+        no_progress_s: 0.0,
     }
 }
 

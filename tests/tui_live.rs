@@ -111,7 +111,9 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
             },
             nav: myoteleop::autonomy::assist::NavState::Idle,
             auto_mode: None,
+            arm_guard: Vec::new(),
         },
+        no_progress_s: 0.0,
     }
 }
 
@@ -234,6 +236,43 @@ fn the_screen_draws_map_side_view_cameras_mapping_hands_commands_and_task() {
         s.contains("clinician stop") && s.contains("next mode"),
         "{s}"
     );
+}
+
+#[test]
+fn a_joint_the_arm_guard_holds_and_a_robot_that_does_not_move_are_on_screen() {
+    use myoteleop::autonomy::GuardHold;
+    use myoteleop::robot::Dof;
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    let mut snap = snapshot(SafetyState::Live);
+    snap.assist.arm_guard = vec![
+        GuardHold {
+            dof: Dof::Lift,
+            scale: 0.0,
+        },
+        GuardHold {
+            dof: Dof::Arm,
+            scale: 0.4,
+        },
+    ];
+    // commanded for less than the cue: the guard is named, no alarm yet
+    snap.no_progress_s = myoteleop::live::stall::STALL_CUE_S - 1.0;
+    feed(&mut a, snap.clone());
+    let s = text(&draw(&a, 240, 40));
+    assert!(s.contains("arm guard lift stopped, arm ×0.40"), "{s}");
+    assert!(!s.contains("NO PROGRESS"), "{s}");
+    // past it: a red line under the banner says what holds the robot
+    snap.no_progress_s = 23.4;
+    feed(&mut a, snap);
+    let buf = draw(&a, 240, 40);
+    let s = text(&buf);
+    assert!(
+        s.contains("NO PROGRESS: motion commanded for 23 s and the robot has not moved: held by the arm guard (lift stopped, arm ×0.40)"),
+        "{s}"
+    );
+    let red = buf.content().iter().filter(|c| c.bg == Color::Red).count();
+    assert!(red > 50, "{red} red cells");
 }
 
 #[test]

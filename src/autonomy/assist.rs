@@ -139,6 +139,49 @@ pub struct AssistView {
     pub nav: NavState,
     /// With automatic mode switching on.
     pub auto_mode: Option<AutoModeView>,
+    /// The joints the manipulator's guard slowed or stopped in the last command (empty: none),
+    /// so the clinician sees why a joint does not move.
+    pub arm_guard: Vec<GuardHold>,
+}
+
+/// One joint the manipulator's guard limits: its commanded speed was scaled by `scale`
+/// (0: stopped, the link is at the home's furniture or walls).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardHold {
+    pub dof: Dof,
+    pub scale: f64,
+}
+
+impl GuardHold {
+    /// What the guard did to each limited joint of `cmd` (`guarded` is its output), in DOF
+    /// order; the base's two DOFs are scaled together and named once, as `base`.
+    pub fn between(cmd: &JointCommand, guarded: &JointCommand) -> Vec<GuardHold> {
+        Dof::ALL
+            .into_iter()
+            .filter(|&d| d != Dof::BaseAngular || cmd.get(Dof::BaseLinear).unwrap_or(0.0) == 0.0)
+            .filter_map(|dof| {
+                let v = cmd.get(dof)?;
+                let g = guarded.get(dof)?;
+                (v != 0.0 && g != v).then(|| GuardHold {
+                    dof,
+                    scale: (g / v).clamp(0.0, 1.0),
+                })
+            })
+            .collect()
+    }
+
+    /// `lift stopped`, `arm ×0.40`; the base as `base`.
+    pub fn describe(&self) -> String {
+        let name = match self.dof {
+            Dof::BaseLinear | Dof::BaseAngular => "base",
+            d => d.name(),
+        };
+        if self.scale <= 0.0 {
+            format!("{name} stopped")
+        } else {
+            format!("{name} ×{:.2}", self.scale)
+        }
+    }
 }
 
 /// One session's shared autonomy.
@@ -156,6 +199,7 @@ pub struct SharedAutonomy {
     monitor: CollisionMonitor,
     reach: ReachGuard,
     reach_limiting: bool,
+    reach_holds: Vec<GuardHold>,
     next_scan_s: f64,
     last_verdict: Option<Verdict>,
     limiting: bool,
@@ -185,6 +229,7 @@ impl SharedAutonomy {
             monitor: CollisionMonitor::new(monitor),
             reach: ReachGuard::new(ReachConfig::default()),
             reach_limiting: false,
+            reach_holds: Vec::new(),
             next_scan_s: 0.0,
             last_verdict: None,
             limiting: false,
@@ -216,6 +261,7 @@ impl SharedAutonomy {
             align: self.align_state.clone(),
             nav,
             auto_mode: self.auto_mode,
+            arm_guard: self.reach_holds.clone(),
         }
     }
 
@@ -413,6 +459,8 @@ impl SharedAutonomy {
             self.monitor.update_scan(&robot.lidar(), t_s);
             self.next_scan_s = t_s + SCAN_PERIOD_S;
         }
+        // nothing is held until a command reaches the guard
+        self.reach_holds.clear();
         if !live {
             self.last_verdict = None;
             return None;
@@ -464,6 +512,9 @@ impl SharedAutonomy {
             self.stats.reach_interventions += 1;
         }
         self.reach_limiting = limiting;
+        if limiting {
+            self.reach_holds = GuardHold::between(&cmd, &guarded);
+        }
         Some(guarded)
     }
 
@@ -478,5 +529,37 @@ impl SharedAutonomy {
         }
         self.limiting = limiting;
         self.stopping = stopping;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_guard_hold_names_each_limited_joint_once_and_the_base_as_one() {
+        let cmd = JointCommand::new(1.0)
+            .with(Dof::BaseLinear, 0.1)
+            .with(Dof::BaseAngular, 0.2)
+            .with(Dof::Lift, -0.05)
+            .with(Dof::Arm, 0.04)
+            .with(Dof::WristYaw, 0.0);
+        // the guard halves the base (both of its DOFs), stops the lift, leaves the arm
+        let guarded = cmd
+            .with(Dof::BaseLinear, 0.05)
+            .with(Dof::BaseAngular, 0.1)
+            .with(Dof::Lift, 0.0);
+        let holds = GuardHold::between(&cmd, &guarded);
+        let said: Vec<String> = holds.iter().map(GuardHold::describe).collect();
+        assert_eq!(said, ["base ×0.50", "lift stopped"]);
+        // a turn in place held is the base too; nothing limited, nothing said
+        let turn = JointCommand::new(1.0).with(Dof::BaseAngular, 0.3);
+        let held = turn.with(Dof::BaseAngular, 0.0);
+        let said: Vec<String> = GuardHold::between(&turn, &held)
+            .iter()
+            .map(GuardHold::describe)
+            .collect();
+        assert_eq!(said, ["base stopped"]);
+        assert!(GuardHold::between(&cmd, &cmd).is_empty());
     }
 }

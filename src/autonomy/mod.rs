@@ -17,5 +17,5 @@ pub mod condition;
 pub mod modeswitch;
 pub mod navigate;
 
-pub use assist::{AssistStats, AssistView, SharedAutonomy};
+pub use assist::{AssistStats, AssistView, GuardHold, SharedAutonomy};
 pub use condition::Condition;

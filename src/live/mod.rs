@@ -8,6 +8,7 @@
 //!                                      → MotionSpeeds → Robot::command / stop
 //!                                      → Robot::advance_to (100 Hz physics)
 //!                                      → task criterion, pilot (simulated user) → sleeves
+//!                                      → stall watch (commands without motion: a cue)
 //!                                      │ LiveUpdate (snapshots ≤ 30 Hz, trial record)
 //!                                      ▼
 //!                                   TUI / headless printer
@@ -21,6 +22,7 @@
 pub mod bench;
 pub mod runner;
 pub mod snapshot;
+pub mod stall;
 
 pub use runner::{LiveCommand, LiveError, LiveRunner, LiveSetup, LiveUpdate, TimeBase};
 pub use snapshot::{ArmView, LiveSnapshot};

@@ -37,6 +37,7 @@ use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
 use crate::worker::Worker;
 
 use super::snapshot::{ArmView, LiveSnapshot, TaskView};
+use super::stall::StallWatch;
 
 /// How session time runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -484,6 +485,7 @@ fn run_inner(
     // the user's latest command, valid until its slot ends
     let mut user_cmd: Option<JointCommand> = None;
     let mut seen_collisions = 0;
+    let mut stall = StallWatch::default();
     let mut demo = Vec::new();
     let mut next_demo_ms = 0.0;
     let origin = p.setup.clock.now();
@@ -607,6 +609,18 @@ fn run_inner(
                 "collision"
             );
         }
+        let was_stalled = stall.stalled();
+        let no_progress_s = stall.observe(now_ms, current.as_ref(), &st);
+        if stall.stalled() && !was_stalled {
+            tracing::warn!(
+                t_s = now_s,
+                no_progress_s,
+                base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
+                monitor = ?assist.monitor_verdict().map(|v| v.zone),
+                arm_guard = ?assist.view().arm_guard.iter().map(|h| h.describe()).collect::<Vec<_>>(),
+                "no progress: motion commanded and the robot does not move"
+            );
+        }
         let complete = p.setup.task.is_complete(&p.robot);
         if let Some(tp) = pilot.as_mut() {
             let monitor = assist.monitor_verdict();
@@ -667,6 +681,7 @@ fn run_inner(
                     complete,
                     pilot: pilot.as_ref(),
                     assist: &assist,
+                    no_progress_s,
                 },
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
@@ -733,6 +748,7 @@ struct SnapshotOf<'a> {
     complete: bool,
     pilot: Option<&'a TaskPilot>,
     assist: &'a SharedAutonomy,
+    no_progress_s: f64,
 }
 
 fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
@@ -744,6 +760,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         complete,
         pilot,
         assist,
+        no_progress_s,
     } = *of;
     let c = &p.controller;
     let stats = c.stats();
@@ -796,5 +813,6 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         lidar_points: p.robot.lidar().points_world(),
         vote_window: p.user.stability.vote_window,
         assist: assist.view(),
+        no_progress_s,
     }
 }

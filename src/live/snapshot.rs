@@ -53,6 +53,9 @@ pub struct LiveSnapshot {
     pub contact_new_bad: [usize; 2],
     /// The shared autonomy's state (condition, the collision monitor's verdict).
     pub assist: AssistView,
+    /// Commanded time since the robot last moved, s ([`crate::live::stall`]); from
+    /// [`crate::live::stall::STALL_CUE_S`] on, the screen says something holds it.
+    pub no_progress_s: f64,
 }
 
 /// The task being done.

@@ -549,7 +549,7 @@ impl Study<'_> {
 
     /// What the researcher sees as the cause of degraded control.
     fn reason(&self) -> RecalibrationReason {
-        if self.wear.shifts > 0 {
+        if self.wear.sleeve_moved() {
             RecalibrationReason::SleeveShift
         } else if self.wear.impedance_changes > 0 {
             RecalibrationReason::Impedance

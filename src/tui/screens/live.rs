@@ -444,9 +444,13 @@ impl LiveScreen {
         .areas(area);
         let style = panels::safety_style(s.safety);
         frame.render_widget(
-            Paragraph::new(vec![Line::raw(""), Line::raw(panels::safety_text(s))])
-                .centered()
-                .style(style),
+            Paragraph::new(vec![
+                Line::raw(""),
+                Line::raw(panels::safety_text(s)),
+                panels::stall_line(s).unwrap_or_default(),
+            ])
+            .centered()
+            .style(style),
             banner,
         );
         let [map, side] = Layout::horizontal([Constraint::Fill(3), Constraint::Fill(2)]).areas(top);

@@ -259,7 +259,47 @@ pub fn autonomy_line(snap: &LiveSnapshot) -> Line<'static> {
         }
     };
     spans.push(Span::styled(text, style));
+    if !a.arm_guard.is_empty() {
+        let stopped = a.arm_guard.iter().any(|h| h.scale <= 0.0);
+        let held: Vec<String> = a.arm_guard.iter().map(|h| h.describe()).collect();
+        spans.push(Span::styled(
+            format!(" · arm guard {}", held.join(", ")),
+            if stopped { theme::bad() } else { theme::warn() },
+        ));
+    }
     Line::from(spans)
+}
+
+/// The "no progress" cue under the banner: motion commanded for a while and the robot not
+/// moving (`live::stall`), with what holds it when the safety layers know.
+pub fn stall_line(snap: &LiveSnapshot) -> Option<Line<'static>> {
+    use crate::autonomy::collision::Zone;
+    if snap.no_progress_s < crate::live::stall::STALL_CUE_S {
+        return None;
+    }
+    let mut held = Vec::new();
+    if let Some(v) = &snap.assist.monitor
+        && matches!(v.zone, Zone::Stop | Zone::NoScan)
+    {
+        held.push(format!("the collision monitor ({})", v.zone.name()));
+    }
+    if !snap.assist.arm_guard.is_empty() {
+        let joints: Vec<String> = snap.assist.arm_guard.iter().map(|h| h.describe()).collect();
+        held.push(format!("the arm guard ({})", joints.join(", ")));
+    }
+    let by = if held.is_empty() {
+        "check the robot for a contact or a joint at its limit".to_string()
+    } else {
+        format!("held by {}", held.join(" and "))
+    };
+    Some(Line::styled(
+        format!(
+            "NO PROGRESS: motion commanded for {:.0} s and the robot has not moved: {by} · \
+             space stops",
+            snap.no_progress_s
+        ),
+        theme::failure_banner(),
+    ))
 }
 
 /// The stored trial, as the clinician reads it after the end.
