@@ -28,7 +28,8 @@ pub struct StudyArgs {
     #[arg(long, default_value = "sim-p01")]
     pub user: String,
     /// Study day 1, YYYY-MM-DD (default: so that the last day is today). Each day's donning
-    /// is drawn from the seed and the date: the same --seed and --start repeat a run.
+    /// is drawn from the seed and the date: the same --seed and --start repeat a run on the
+    /// same kind of CPU (AVX-512 and AVX2 kernels round differently, and the days diverge).
     #[arg(long)]
     pub start: Option<NaiveDate>,
     /// Daily collection sessions before each day's first training (the paper: 2–6 a day
@@ -221,6 +222,12 @@ pub fn table(o: &StudyOutcome) -> String {
             .reduce(|a, b| format!("{a}, {b}"))
             .map_or(String::new(), |r| format!("; {r}"))
     ));
+    let rejected: u32 = o.days.iter().map(|d| d.rejected_retrainings).sum();
+    if rejected > 0 {
+        s.push_str(&format!(
+            "  retrained models not accepted (held-out accuracy far below the model before): {rejected}\n"
+        ));
+    }
     let t = &m.timing;
     s.push_str(&format!(
         "  time: {:.0} s in all — collection {:.0} s, training {:.0} s, Motion Tests {:.0} s, tasks {:.0} s\n",

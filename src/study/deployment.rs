@@ -10,8 +10,9 @@
 //! accuracy is below [`StudyConfig::recalibrate_below`], or the participant could not complete
 //! the trial, they recalibrate — log the reason (sleeve shift if
 //! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
-//! re-collection of the gestures the test found weakest, retrain on the whole day and check
-//! again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
+//! re-collection of the gestures the test found weakest, retrain on the whole day, accept each
+//! retrained model unless its held-out accuracy fell far below the one it replaces
+//! ([`REJECT_RETRAINED_BELOW`]), and check again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
 //! similarity analysis of day 5's data is stored as the decision (overridden, with the reason,
 //! where it differs from the standardized configuration the mode mapping is built for).
 //! Between days the participant practises ([`Skill`]) and fatigue resets.
@@ -36,7 +37,7 @@ use crate::clock::{ManualClock, ScaledClock};
 use crate::control::MotionSpeeds;
 use crate::gesture::Gesture;
 use crate::learn::dataset::{is_training_session, training_trials};
-use crate::learn::job::{DayReport, TrainRequest, run_training};
+use crate::learn::job::{ArmReport, DayReport, TrainRequest, run_training};
 use crate::learn::training::{FINE_TUNE_EPOCHS, TrainConfig, TrainEvent};
 use crate::learn::vocabulary::{Analysis, DecisionContext, evaluate_override};
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
@@ -273,6 +274,22 @@ struct Calibration {
     reasons: Vec<RecalibrationReason>,
     /// Collection sessions of the day, re-collections included.
     sessions: u32,
+    /// Retrained models the researcher did not accept ([`rejects`]).
+    rejected: u32,
+}
+
+/// A retrained model whose held-out accuracy is this far (0–1) below the model it would
+/// replace is not accepted: the day's held-out accuracy varies by about five points (the
+/// paper's left hand: 90.9 ± 5.3 %), so ten is two spreads, a model that learnt something wrong.
+pub const REJECT_RETRAINED_BELOW: f64 = 0.10;
+
+/// How far `new`'s held-out accuracy is below `old`'s, when it is too far to accept it: what
+/// the clinician sees on the training screen before accepting a model (a recalibration's
+/// targeted session holds the day's last trials of its gestures, so its rest trials can all be
+/// held out and a model trained without them read the re-placed sleeve's rest as a motion).
+fn rejects(new: &ArmReport, old: &ArmReport) -> Option<f64> {
+    let drop = f64::from(old.metrics.test_accuracy) - f64::from(new.metrics.test_accuracy);
+    (drop > REJECT_RETRAINED_BELOW).then_some(drop)
 }
 
 /// Runs `f`, adding its wall-clock time to `seconds`.
@@ -377,6 +394,7 @@ impl Study<'_> {
             check,
             reasons: Vec::new(),
             sessions: self.cfg.collection_sessions,
+            rejected: 0,
         };
         // the check after training is the researcher's first look at online control
         let after = Trigger::Check("the day's training");
@@ -429,6 +447,7 @@ impl Study<'_> {
             reasons,
             sessions,
             motion_acc,
+            rejected,
             ..
         } = cal;
         let accuracy = |arm: Arm| {
@@ -455,6 +474,7 @@ impl Study<'_> {
             right_vocabulary_size: size(Arm::Right),
             recalibrations: reasons.len() as u32,
             recalibration_reasons: reasons,
+            rejected_retrainings: rejected,
             collection_sessions: sessions,
             windows_per_arm: windows,
             motion_test_accuracy: motion_acc,
@@ -524,8 +544,32 @@ impl Study<'_> {
         let retrained = timed(&mut timing.training_s, || {
             self.train(date, &arms, fine_tune, on)
         })?;
-        cal.model.arms.retain(|a| !arms.contains(&a.arm));
-        cal.model.arms.extend(retrained.arms);
+        for new in retrained.arms {
+            let old = cal.model.arms.iter().position(|a| a.arm == new.arm);
+            if let Some(i) = old
+                && let Some(drop) = rejects(&new, &cal.model.arms[i])
+            {
+                // the researcher keeps the model that decoded before
+                let old = &cal.model.arms[i];
+                self.store
+                    .set_active_model(&self.cfg.user, old.arm, old.model_id)?;
+                cal.rejected += 1;
+                on(StudyEvent::Step {
+                    day: self.day,
+                    what: format!(
+                        "rejected the {} arm's retrained model ({:.0} % held-out, {:.0} points \
+                         below the one it would replace): model {} keeps decoding",
+                        new.arm.name(),
+                        100.0 * new.metrics.test_accuracy,
+                        100.0 * drop,
+                        old.model_id
+                    ),
+                });
+                continue;
+            }
+            cal.model.arms.retain(|a| a.arm != new.arm);
+            cal.model.arms.push(new);
+        }
         cal.model.arms.sort_by_key(|a| a.arm);
         self.wear.calibrated();
         cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
@@ -907,5 +951,55 @@ impl Study<'_> {
         user.template = standardized.name.clone();
         self.store.update_user(&user)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::{ModelMetrics, Normalisation, NormalisationSource};
+
+    fn report(model_id: u64, test_accuracy: f32) -> ArmReport {
+        ArmReport {
+            arm: Arm::Right,
+            scope: TrainingScope::Today,
+            model_id,
+            classes: vec![
+                Gesture::Rest,
+                Gesture::WristFlexion,
+                Gesture::WristExtension,
+            ],
+            normalisation: Normalisation {
+                scale_uv: 40.0,
+                source: NormalisationSource::MvcReference,
+            },
+            sessions: vec![1, 2],
+            windows_per_class: vec![100; 3],
+            metrics: ModelMetrics {
+                test_accuracy,
+                confusion: vec![vec![0; 3]; 3],
+                train_loss: vec![0.1],
+                val_loss: vec![0.1],
+                best_epoch: 0,
+                train_windows: 200,
+                val_windows: 60,
+                test_windows: 40,
+                train_seconds: 1.0,
+            },
+            activated: true,
+            previous_active: None,
+            fine_tuned_from: None,
+        }
+    }
+
+    #[test]
+    fn a_retrained_model_far_below_the_one_it_replaces_is_rejected() {
+        // the seed-1 day-6 case: 57 % against 100 %
+        let drop = rejects(&report(20, 0.571), &report(18, 1.0)).expect("rejected");
+        assert!((drop - 0.429).abs() < 1e-6, "{drop}");
+        // ten points is the limit; better or a little worse is accepted
+        assert!(rejects(&report(20, 0.91), &report(18, 1.0)).is_none());
+        assert!(rejects(&report(20, 0.89), &report(18, 1.0)).is_some());
+        assert!(rejects(&report(20, 0.95), &report(18, 0.83)).is_none());
     }
 }

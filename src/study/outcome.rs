@@ -53,6 +53,9 @@ pub struct DayOutcome {
     pub right_vocabulary_size: usize,
     pub recalibrations: u32,
     pub recalibration_reasons: Vec<RecalibrationReason>,
+    /// Retrained models the researcher did not accept (held-out accuracy more than
+    /// [`super::deployment::REJECT_RETRAINED_BELOW`] below the model they would replace).
+    pub rejected_retrainings: u32,
     /// Collection sessions (daily and targeted), MVC not counted.
     pub collection_sessions: u32,
     /// Windows per arm the day's last model was trained, validated and tested on.
@@ -216,7 +219,8 @@ pub struct StudyOutcome {
     pub user: String,
     pub seed: u64,
     /// Study day 1. Each day's donning is drawn from the seed and the date, so `seed` and
-    /// `start` together repeat a run.
+    /// `start` together repeat a run (on a CPU with the same SIMD instructions: the AVX-512
+    /// and AVX2 kernels round differently).
     pub start: NaiveDate,
     pub days: Vec<DayOutcome>,
     pub summary: Summary,
