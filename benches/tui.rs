@@ -132,6 +132,7 @@ fn live_snapshot() -> LiveSnapshot {
             arm_guard: Vec::new(),
         },
         no_progress_s: 0.0,
+        robot_holds: Vec::new(),
     }
 }
 

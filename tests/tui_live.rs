@@ -114,6 +114,7 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
             arm_guard: Vec::new(),
         },
         no_progress_s: 0.0,
+        robot_holds: Vec::new(),
     }
 }
 
@@ -273,6 +274,23 @@ fn a_joint_the_arm_guard_holds_and_a_robot_that_does_not_move_are_on_screen() {
     );
     let red = buf.content().iter().filter(|c| c.bg == Color::Red).count();
     assert!(red > 50, "{red} red cells");
+    // what the robot itself reports is named too; with nothing known, where to look
+    let mut snap = snapshot(SafetyState::Live);
+    snap.no_progress_s = 40.0;
+    snap.robot_holds = vec!["lift at its upper limit".into()];
+    feed(&mut a, snap.clone());
+    let s = text(&draw(&a, 240, 40));
+    assert!(
+        s.contains("for 40 s and the robot has not moved: held by lift at its upper limit"),
+        "{s}"
+    );
+    snap.robot_holds.clear();
+    feed(&mut a, snap);
+    let s = text(&draw(&a, 240, 40));
+    assert!(
+        s.contains("check the robot for a contact or a joint at its limit"),
+        "{s}"
+    );
 }
 
 #[test]

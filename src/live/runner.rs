@@ -37,7 +37,7 @@ use crate::study::{PilotConfig, ScriptedPilot, TaskPilot};
 use crate::worker::Worker;
 
 use super::snapshot::{ArmView, LiveSnapshot, TaskView};
-use super::stall::StallWatch;
+use super::stall::{self, StallWatch};
 
 /// How session time runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -611,10 +611,18 @@ fn run_inner(
         }
         let was_stalled = stall.stalled();
         let no_progress_s = stall.observe(now_ms, current.as_ref(), &st);
+        let robot_holds = current
+            .as_ref()
+            .map(|c| stall::robot_holds(c, &st))
+            .unwrap_or_default();
         if stall.stalled() && !was_stalled {
             tracing::warn!(
                 t_s = now_s,
                 no_progress_s,
+                robot = ?robot_holds,
+                commanded = ?current.map(|c| c.velocity),
+                lift_m = st.joints.lift_m,
+                arm_m = st.joints.arm_m,
                 base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
                 monitor = ?assist.monitor_verdict().map(|v| v.zone),
                 arm_guard = ?assist.view().arm_guard.iter().map(|h| h.describe()).collect::<Vec<_>>(),
@@ -682,6 +690,7 @@ fn run_inner(
                     pilot: pilot.as_ref(),
                     assist: &assist,
                     no_progress_s,
+                    robot_holds: &robot_holds,
                 },
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
@@ -749,6 +758,7 @@ struct SnapshotOf<'a> {
     pilot: Option<&'a TaskPilot>,
     assist: &'a SharedAutonomy,
     no_progress_s: f64,
+    robot_holds: &'a [String],
 }
 
 fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
@@ -761,6 +771,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         pilot,
         assist,
         no_progress_s,
+        robot_holds,
     } = *of;
     let c = &p.controller;
     let stats = c.stats();
@@ -814,5 +825,6 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         vote_window: p.user.stability.vote_window,
         assist: assist.view(),
         no_progress_s,
+        robot_holds: robot_holds.to_vec(),
     }
 }

@@ -56,6 +56,8 @@ pub struct LiveSnapshot {
     /// Commanded time since the robot last moved, s ([`crate::live::stall`]); from
     /// [`crate::live::stall::STALL_CUE_S`] on, the screen says something holds it.
     pub no_progress_s: f64,
+    /// What the robot reports holding it under the user's command ([`crate::live::stall::robot_holds`]).
+    pub robot_holds: Vec<String>,
 }
 
 /// The task being done.

@@ -52,6 +52,40 @@ impl StallWatch {
     }
 }
 
+/// What the robot itself reports holding it under `command`: a commanded joint at the end of its
+/// range in the commanded direction (`lift at its upper limit`), or a contact blocking the base
+/// or the manipulator. (The safety layers' holds — the LiDAR monitor, the manipulator's guard —
+/// are theirs to name.)
+pub fn robot_holds(command: &JointCommand, st: &RobotState) -> Vec<String> {
+    let j = &st.joints;
+    let mut out = Vec::new();
+    for (dof, at) in [
+        (Dof::Lift, j.lift_m),
+        (Dof::Arm, j.arm_m),
+        (Dof::WristYaw, j.wrist_yaw_rad),
+        (Dof::WristPitch, j.wrist_pitch_rad),
+        (Dof::WristRoll, j.wrist_roll_rad),
+    ] {
+        let (Some(v), Some((lo, hi))) = (command.get(dof), dof.limits().range) else {
+            continue;
+        };
+        // within a thousandth of the range of its end
+        let eps = (hi - lo) * 1e-3;
+        if v > 0.0 && at >= hi - eps {
+            out.push(format!("{} at its upper limit", dof.name()));
+        } else if v < 0.0 && at <= lo + eps {
+            out.push(format!("{} at its lower limit", dof.name()));
+        }
+    }
+    if st.base_blocked {
+        out.push("the base blocked by a contact".into());
+    }
+    if st.arm_blocked {
+        out.push("the manipulator blocked by a contact".into());
+    }
+    out
+}
+
 /// A command that asks any DOF but the gripper to move.
 fn commands_motion(c: &JointCommand) -> bool {
     Dof::ALL
@@ -151,5 +185,25 @@ mod tests {
         let squeeze = JointCommand::new(1e9).with(Dof::Gripper, -0.05);
         w.observe(0.0, Some(&squeeze), &st);
         assert_eq!(w.observe(60_000.0, Some(&squeeze), &st), 0.0);
+    }
+
+    #[test]
+    fn a_joint_at_the_end_of_its_range_and_a_blocking_contact_are_named() {
+        let mut st = state();
+        let (lo, hi) = Dof::Lift.limits().range.expect("the lift has a range");
+        st.joints.lift_m = hi;
+        let up = JointCommand::new(1e9).with(Dof::Lift, 0.05);
+        assert_eq!(robot_holds(&up, &st), ["lift at its upper limit"]);
+        // down from the top is free
+        let down = JointCommand::new(1e9).with(Dof::Lift, -0.05);
+        assert!(robot_holds(&down, &st).is_empty());
+        st.joints.lift_m = lo;
+        assert_eq!(robot_holds(&down, &st), ["lift at its lower limit"]);
+        st.joints.lift_m = 0.5 * (lo + hi);
+        st.base_blocked = true;
+        assert_eq!(
+            robot_holds(&forward(), &st),
+            ["the base blocked by a contact"]
+        );
     }
 }

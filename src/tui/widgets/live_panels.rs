@@ -287,6 +287,7 @@ pub fn stall_line(snap: &LiveSnapshot) -> Option<Line<'static>> {
         let joints: Vec<String> = snap.assist.arm_guard.iter().map(|h| h.describe()).collect();
         held.push(format!("the arm guard ({})", joints.join(", ")));
     }
+    held.extend(snap.robot_holds.iter().cloned());
     let by = if held.is_empty() {
         "check the robot for a contact or a joint at its limit".to_string()
     } else {
