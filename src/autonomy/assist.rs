@@ -8,7 +8,7 @@ use super::Condition;
 use std::sync::Arc;
 
 use super::align::{AlignParams, Aligner, DetectorParams, detect_in_head_view};
-use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict, Zone};
+use super::collision::{CollisionMonitor, MonitorConfig, ReachConfig, ReachGuard, Verdict};
 use super::navigate::{
     BaseTwist, GateInput, GateParams, GatedNavigator, NavStatus, Planner, RegulatedPurePursuit,
     RoomGoals,
@@ -170,6 +170,15 @@ impl GuardHold {
             .collect()
     }
 
+    /// `lift stopped, arm ×0.40`: every hold, in order.
+    pub fn describe_all(holds: &[GuardHold]) -> String {
+        holds
+            .iter()
+            .map(GuardHold::describe)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// `lift stopped`, `arm ×0.40`; the base as `base`.
     pub fn describe(&self) -> String {
         let name = match self.dof {
@@ -263,6 +272,11 @@ impl SharedAutonomy {
             auto_mode: self.auto_mode,
             arm_guard: self.reach_holds.clone(),
         }
+    }
+
+    /// The joints the manipulator's guard limited in the last command.
+    pub fn arm_guard(&self) -> &[GuardHold] {
+        &self.reach_holds
     }
 
     /// The collision monitor's latest verdict (none while the base is not commanded).
@@ -523,7 +537,7 @@ impl SharedAutonomy {
         if limiting && !self.limiting {
             self.stats.monitor_interventions += 1;
         }
-        let stopping = matches!(v.zone, Zone::Stop | Zone::NoScan);
+        let stopping = v.zone.stops();
         if stopping && !self.stopping {
             self.stats.monitor_stops += 1;
         }

@@ -15,7 +15,7 @@ use crate::autonomy::modeswitch::online::MIN_OWN_SAMPLES;
 use crate::autonomy::modeswitch::{
     DemoSource, Demonstration, OnlineSwitcher, demo_sample, ee_pose,
 };
-use crate::autonomy::{Condition, SharedAutonomy};
+use crate::autonomy::{Condition, GuardHold, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
     ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
@@ -611,21 +611,17 @@ fn run_inner(
         }
         let was_stalled = stall.stalled();
         let no_progress_s = stall.observe(now_ms, current.as_ref(), &st);
-        let robot_holds = current
-            .as_ref()
-            .map(|c| stall::robot_holds(c, &st))
-            .unwrap_or_default();
         if stall.stalled() && !was_stalled {
             tracing::warn!(
                 t_s = now_s,
                 no_progress_s,
-                robot = ?robot_holds,
+                robot = ?current.as_ref().map(|c| stall::robot_holds(c, &st)),
                 commanded = ?current.map(|c| c.velocity),
                 lift_m = st.joints.lift_m,
                 arm_m = st.joints.arm_m,
                 base = ?(st.base.x_m, st.base.y_m, st.base.heading_rad),
                 monitor = ?assist.monitor_verdict().map(|v| v.zone),
-                arm_guard = ?assist.view().arm_guard.iter().map(|h| h.describe()).collect::<Vec<_>>(),
+                arm_guard = %GuardHold::describe_all(assist.arm_guard()),
                 "no progress: motion commanded and the robot does not move"
             );
         }
@@ -690,7 +686,7 @@ fn run_inner(
                     pilot: pilot.as_ref(),
                     assist: &assist,
                     no_progress_s,
-                    robot_holds: &robot_holds,
+                    command: current.as_ref(),
                 },
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
@@ -758,7 +754,8 @@ struct SnapshotOf<'a> {
     pilot: Option<&'a TaskPilot>,
     assist: &'a SharedAutonomy,
     no_progress_s: f64,
-    robot_holds: &'a [String],
+    /// The user's command in its slot.
+    command: Option<&'a JointCommand>,
 }
 
 fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
@@ -771,7 +768,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         pilot,
         assist,
         no_progress_s,
-        robot_holds,
+        command,
     } = *of;
     let c = &p.controller;
     let stats = c.stats();
@@ -795,6 +792,10 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         Some([head, wrist])
     });
     let n = trial.commands.len();
+    let robot = p.robot.state();
+    let robot_holds = command
+        .map(|c| stall::robot_holds(c, &robot))
+        .unwrap_or_default();
     LiveSnapshot {
         now_ms,
         mode: c.mode(),
@@ -807,7 +808,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         chord_held_ms: c.chord_held_ms(now_ms),
         mode_switches: stats.mode_switches,
         switching_time_s: stats.switching_time_ms / 1000.0,
-        robot: p.robot.state(),
+        robot,
         links: p.robot.link_poses().clone(),
         footprints: drawing::footprints(&p.robot),
         task: Some(TaskView {
@@ -825,6 +826,6 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         vote_window: p.user.stability.vote_window,
         assist: assist.view(),
         no_progress_s,
-        robot_holds: robot_holds.to_vec(),
+        robot_holds,
     }
 }

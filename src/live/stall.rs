@@ -7,7 +7,7 @@
 //! and the manipulator's joints counts as progress: a gripper closing on an object stops by
 //! design, so gripper commands are left out.
 
-use crate::robot::kinematics::{BasePose, JointState};
+use crate::robot::kinematics::{BasePose, JointState, wrap_pi};
 use crate::robot::{Dof, JointCommand, RobotState};
 
 /// Commanded time without progress after which the clinician is told, s.
@@ -95,8 +95,7 @@ fn commands_motion(c: &JointCommand) -> bool {
 }
 
 fn progressed(b0: &BasePose, j0: &JointState, b: &BasePose, j: &JointState) -> bool {
-    let d = b.heading_rad - b0.heading_rad;
-    let turned = d.sin().atan2(d.cos()).abs() >= PROGRESS_RAD;
+    let turned = wrap_pi(b.heading_rad - b0.heading_rad).abs() >= PROGRESS_RAD;
     (b.x_m - b0.x_m).hypot(b.y_m - b0.y_m) >= PROGRESS_M
         || turned
         || (j.lift_m - j0.lift_m).abs() >= PROGRESS_M

@@ -545,12 +545,9 @@ impl Study<'_> {
             self.train(date, &arms, fine_tune, on)
         })?;
         for new in retrained.arms {
-            let old = cal.model.arms.iter().position(|a| a.arm == new.arm);
-            if let Some(i) = old
-                && let Some(drop) = rejects(&new, &cal.model.arms[i])
-            {
+            let old = cal.model.arms.iter().find(|a| a.arm == new.arm);
+            if let Some((old, drop)) = old.and_then(|o| Some((o, rejects(&new, o)?))) {
                 // the researcher keeps the model that decoded before
-                let old = &cal.model.arms[i];
                 self.store
                     .set_active_model(&self.cfg.user, old.arm, old.model_id)?;
                 cal.rejected += 1;

@@ -86,6 +86,11 @@ impl Zone {
             Zone::NoScan => "no scan",
         }
     }
+
+    /// The base is held: in the stop zone, or without a recent scan.
+    pub fn stops(self) -> bool {
+        matches!(self, Zone::Stop | Zone::NoScan)
+    }
 }
 
 /// The monitor's answer for one commanded twist.

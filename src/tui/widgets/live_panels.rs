@@ -5,6 +5,7 @@
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 
+use crate::autonomy::GuardHold;
 use crate::control::{Binding, SafetyState};
 use crate::gesture::Gesture;
 use crate::live::LiveSnapshot;
@@ -261,9 +262,8 @@ pub fn autonomy_line(snap: &LiveSnapshot) -> Line<'static> {
     spans.push(Span::styled(text, style));
     if !a.arm_guard.is_empty() {
         let stopped = a.arm_guard.iter().any(|h| h.scale <= 0.0);
-        let held: Vec<String> = a.arm_guard.iter().map(|h| h.describe()).collect();
         spans.push(Span::styled(
-            format!(" · arm guard {}", held.join(", ")),
+            format!(" · arm guard {}", GuardHold::describe_all(&a.arm_guard)),
             if stopped { theme::bad() } else { theme::warn() },
         ));
     }
@@ -273,19 +273,18 @@ pub fn autonomy_line(snap: &LiveSnapshot) -> Line<'static> {
 /// The "no progress" cue under the banner: motion commanded for a while and the robot not
 /// moving (`live::stall`), with what holds it when the safety layers know.
 pub fn stall_line(snap: &LiveSnapshot) -> Option<Line<'static>> {
-    use crate::autonomy::collision::Zone;
     if snap.no_progress_s < crate::live::stall::STALL_CUE_S {
         return None;
     }
     let mut held = Vec::new();
     if let Some(v) = &snap.assist.monitor
-        && matches!(v.zone, Zone::Stop | Zone::NoScan)
+        && v.zone.stops()
     {
         held.push(format!("the collision monitor ({})", v.zone.name()));
     }
     if !snap.assist.arm_guard.is_empty() {
-        let joints: Vec<String> = snap.assist.arm_guard.iter().map(|h| h.describe()).collect();
-        held.push(format!("the arm guard ({})", joints.join(", ")));
+        let joints = GuardHold::describe_all(&snap.assist.arm_guard);
+        held.push(format!("the arm guard ({joints})"));
     }
     held.extend(snap.robot_holds.iter().cloned());
     let by = if held.is_empty() {
