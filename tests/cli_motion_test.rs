@@ -133,6 +133,11 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
             assert!(r["decisions"].as_u64().unwrap() >= 20);
         }
         assert!(r["correct_decisions"].as_u64() <= r["decisions"].as_u64());
+        // both arms decode: the resting arm decided at every stride of the motion period
+        // (at least as many as the tested arm's decisions from its onset), some maybe not rest
+        let resting = r["resting_arm_decisions"].as_u64().unwrap();
+        assert!(resting >= r["decisions"].as_u64().unwrap(), "{r}");
+        assert!(r["other_arm_active"].as_u64().unwrap() <= resting, "{r}");
     }
     let totals = &v["totals"];
     assert_eq!(totals["tested"], 6);
@@ -155,7 +160,9 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
         "1",
     ]));
     assert!(
-        table.contains("wrist-flexion") && table.contains("totals:"),
+        table.contains("wrist-flexion")
+            && table.contains("totals:")
+            && table.contains("resting arms held rest: left "),
         "{table}"
     );
 

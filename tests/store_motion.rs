@@ -25,6 +25,7 @@ fn result(arm: Arm, gesture: Gesture, accuracy: f64, completed: bool) -> Gesture
         decisions: 24,
         correct_decisions: 20,
         other_arm_active: 0,
+        resting_arm_decisions: 0,
     }
 }
 
@@ -112,4 +113,28 @@ fn inconsistent_results_and_unknown_users_are_refused() {
         s.latest_motion_test("nobody"),
         Err(StoreError::UnknownUser { .. })
     ));
+}
+
+#[test]
+fn the_resting_arm_is_scored_from_the_other_arms_motions() {
+    // the right arm rests through the left's two motions (60 decisions, 15 not rest) and the
+    // left through the right's one (30, none); a test without counts gives no score
+    let mut l1 = result(Arm::Left, Gesture::WristFlexion, 0.9, true);
+    (l1.resting_arm_decisions, l1.other_arm_active) = (20, 5);
+    let mut l2 = result(Arm::Left, Gesture::WristExtension, 0.9, true);
+    (l2.resting_arm_decisions, l2.other_arm_active) = (40, 10);
+    let mut r1 = result(Arm::Right, Gesture::WristFlexion, 0.9, true);
+    (r1.resting_arm_decisions, r1.other_arm_active) = (30, 0);
+    let t = record("p01", 14, "2026-12-14T09:00:00Z", vec![l1, l2, r1]);
+    let rest = t.resting_accuracy();
+    assert_eq!(rest.len(), 2);
+    assert!((rest[&Arm::Right] - 0.75).abs() < 1e-12);
+    assert_eq!(rest[&Arm::Left], 1.0);
+    let old = record(
+        "p01",
+        14,
+        "2026-12-14T09:00:00Z",
+        vec![result(Arm::Left, Gesture::WristFlexion, 0.9, true)],
+    );
+    assert!(old.resting_accuracy().is_empty());
 }

@@ -172,8 +172,12 @@ fn a_failed_check_after_training_recalibrates_before_the_first_task() {
     assert_eq!(d.collection_sessions, 2);
     let recal = store.recalibrations("p-morning", Some(d.date)).unwrap();
     assert_eq!(recal.len(), 1);
+    // (a threshold over 100 % fails the resting arms' score too, which the note adds)
     assert!(
-        recal[0].note.ends_with("after the day's training"),
+        recal[0]
+            .note
+            .starts_with("Motion Test mean real-time accuracy")
+            && recal[0].note.contains("% after the day's training"),
         "{}",
         recal[0].note
     );

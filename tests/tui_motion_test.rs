@@ -92,6 +92,7 @@ fn result(completed: bool) -> GestureMotionResult {
         decisions: 22,
         correct_decisions: 20,
         other_arm_active: 0,
+        resting_arm_decisions: 0,
     }
 }
 
@@ -145,6 +146,7 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
             correct: 12,
             decisions: 13,
             other_arm_active: 0,
+            resting_arm_decisions: 0,
         },
     };
     assert!(a.update(AppEvent::Motion(live)));
@@ -166,7 +168,11 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
     assert!(screen(&a).contains("cancel the test"));
     press(&mut a, KeyCode::Esc);
 
-    let results = vec![result(true)];
+    // the right arm rested through the left's motion but decoded a motion in 16 of its 40
+    // decisions: 60 % rest, which the screen flags
+    let mut restless = result(true);
+    (restless.resting_arm_decisions, restless.other_arm_active) = (40, 16);
+    let results = vec![restless];
     a.update(AppEvent::Motion(MotionUpdate::Ended {
         record: MotionTestRecord {
             user: "P01".into(),
@@ -189,6 +195,8 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
         "yes",
         "90.0%",
         "totals: 1/1",
+        "resting arms held rest: right 60.0 %",
+        "would move the robot at rest",
     ] {
         assert!(s.contains(want), "{want} missing:\n{s}");
     }

@@ -11,6 +11,7 @@ use clap::Args;
 use super::args::OutputFormat;
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
+use crate::learn::motion_test::describe_resting;
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
 use crate::paths::DataPaths;
 use crate::protocol::motion_runner::{MotionRunner, MotionSetup, MotionUpdate};
@@ -203,5 +204,9 @@ pub fn table(r: &MotionTestRecord) -> String {
         secs(t.mean_completion_time_ms),
         100.0 * t.mean_realtime_accuracy
     ));
+    if let Some(line) = describe_resting(&r.resting_accuracy()) {
+        s.push_str(&line);
+        s.push('\n');
+    }
     s
 }

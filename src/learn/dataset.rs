@@ -24,6 +24,9 @@ pub struct TrialWindows {
     pub trial: u32,
     /// Index into the arm's class list.
     pub class: u32,
+    /// The gesture the trial cued (the class is rest when the cue was the other arm's only), so
+    /// that the held-out split takes the final trials of each cued gesture.
+    pub cue: Gesture,
     /// `n × 128` RMS values, µV.
     pub windows_uv: Vec<f32>,
 }
@@ -224,6 +227,7 @@ pub fn arm_dataset(
             session: st.session,
             trial: st.trial.index,
             class: class as u32,
+            cue: st.trial.gesture,
             windows_uv,
         });
     }

@@ -25,14 +25,55 @@
 //!   when the arm never left rest, so a failed gesture ranks lowest for targeted re-collection.
 //!
 //! A decision missing for the tested arm counts as rest. Decisions before the motion period
-//! (prepare) are not counted. Decisions other than rest of the resting arm during the motion
-//! period are counted as `other_arm_active` (a bimanual decoder must keep it still).
+//! (prepare) are not counted. The resting arm is scored too, which BioPatRec (one arm) does not
+//! do: its decisions during the motion period are counted (`resting_arm_decisions`), and those
+//! other than rest as `other_arm_active`. A bimanual decoder must keep it still: a model that
+//! reads one arm's rest as a motion moves the robot while the user works with the other hand,
+//! and the cued arm's accuracy alone does not show it (session 19: retrained models that read
+//! every rest window as wrist flexion passed the cued-arm score at 90–92 %).
+//! [`crate::store::MotionTestRecord::resting_accuracy`] gives each arm's rest accuracy.
 
 use std::collections::BTreeMap;
 
 use crate::gesture::Gesture;
 use crate::signal::Arm;
 use crate::store::GestureMotionResult;
+
+/// Below this share of rest decisions a resting arm is shown as failing (the same 85 % the
+/// study's researcher asks of the cued arms' mean real-time accuracy).
+pub const RESTING_ARM_PASS: f64 = 0.85;
+
+/// How the resting arms held rest (from [`crate::store::MotionTestRecord::resting_accuracy`]),
+/// e.g. `resting arms held rest: left 100.0 %, right 62.0 % of their decisions while the other
+/// arm was tested; right below 85 %: it would move the robot at rest`; `None` when nothing was
+/// counted.
+pub fn describe_resting(resting: &BTreeMap<Arm, f64>) -> Option<String> {
+    if resting.is_empty() {
+        return None;
+    }
+    let shares: Vec<String> = resting
+        .iter()
+        .map(|(arm, acc)| format!("{} {:.1} %", arm.name(), 100.0 * acc))
+        .collect();
+    let mut s = format!(
+        "resting arms held rest: {} of their decisions while the other arm was tested",
+        shares.join(", ")
+    );
+    let failing: Vec<&str> = resting
+        .iter()
+        .filter(|(_, acc)| **acc < RESTING_ARM_PASS)
+        .map(|(arm, _)| arm.name())
+        .collect();
+    if !failing.is_empty() {
+        s.push_str(&format!(
+            "; {} below {:.0} %: {} would move the robot at rest",
+            failing.join(" and "),
+            100.0 * RESTING_ARM_PASS,
+            if failing.len() == 1 { "it" } else { "they" }
+        ));
+    }
+    Some(s)
+}
 
 /// How a Motion Test runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -174,6 +215,8 @@ pub struct Tally {
     pub correct: u32,
     /// Decisions since the onset.
     pub decisions: u32,
+    /// Decisions of the resting arm in the motion period.
+    pub resting_arm_decisions: u32,
     pub other_arm_active: u32,
 }
 
@@ -260,6 +303,9 @@ impl MotionTestEngine {
         };
         let tested = of(item.arm);
         let t = &mut self.tally;
+        if decisions.iter().any(|(a, _)| *a != item.arm) {
+            t.resting_arm_decisions += 1;
+        }
         if Arm::BOTH
             .iter()
             .any(|a| *a != item.arm && of(*a) != Gesture::Rest)
@@ -364,6 +410,7 @@ impl MotionTestEngine {
             decisions: t.decisions,
             correct_decisions: t.correct,
             other_arm_active: t.other_arm_active,
+            resting_arm_decisions: t.resting_arm_decisions,
         };
         self.results.push(result.clone());
         out.push(MotionEvent::GestureDone { index, result });
@@ -412,6 +459,23 @@ mod tests {
     }
 
     #[test]
+    fn the_resting_arms_are_described_and_a_failing_one_is_flagged() {
+        assert_eq!(describe_resting(&BTreeMap::new()), None);
+        let one = BTreeMap::from([(Arm::Right, 0.62)]);
+        assert_eq!(
+            describe_resting(&one).unwrap(),
+            "resting arms held rest: right 62.0 % of their decisions while the other arm was \
+             tested; right below 85 %: it would move the robot at rest"
+        );
+        let both = BTreeMap::from([(Arm::Left, 1.0), (Arm::Right, 0.9)]);
+        assert_eq!(
+            describe_resting(&both).unwrap(),
+            "resting arms held rest: left 100.0 %, right 90.0 % of their decisions while the \
+             other arm was tested"
+        );
+    }
+
+    #[test]
     fn selection_and_completion_count_from_the_first_non_rest_decision() {
         let mut e = MotionTestEngine::new(config(), items()).unwrap();
         let ev = e.start(0.0);
@@ -440,6 +504,8 @@ mod tests {
         assert_eq!((result.decisions, result.correct_decisions), (22, 20));
         assert!((result.realtime_accuracy - 20.0 / 22.0).abs() < 1e-12);
         assert_eq!(result.other_arm_active, 0);
+        // the resting arm decided at every stride of the motion period, 1000 to 2240
+        assert_eq!(result.resting_arm_decisions, (2240 - 1000) / 40 + 1);
         // the next prepare starts at the completing decision
         assert!(
             matches!(ev[2], MotionEvent::Prepare { index: 1, motion_at_ms, .. } if motion_at_ms == 3240.0)
@@ -467,6 +533,10 @@ mod tests {
         };
         assert!(result.completed);
         assert_eq!(result.other_arm_active, 40);
+        assert_eq!(
+            result.resting_arm_decisions, 40,
+            "1000 to 2560 in strides of 40 ms"
+        );
         assert_eq!(result.completion_time_ms, Some(2560.0 - 1000.0 + 80.0));
         assert!((result.realtime_accuracy - 0.5).abs() < 1e-12);
         // the right arm never moves: times out at 2560 + 1000 + 2000

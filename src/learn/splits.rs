@@ -1,17 +1,28 @@
-//! The paper's splits (Supplementary A.1): per gesture, the final 10 % of the day's trials by time
-//! are the held-out test set — generalisation across time and repeated attempts, not across
-//! neighbouring windows of one hold; all other windows are shuffled and split 75/25 into
-//! training and validation.
+//! The paper's splits (Supplementary A.1): "the final 10 % of trials for each gesture" of the
+//! day, by time, are the held-out test set — generalisation across time and repeated attempts,
+//! not across neighbouring windows of one hold; all other windows are shuffled and split 75/25
+//! into training and validation.
 //!
-//! "10 %" of a gesture's n trials is `ceil(n / 10)` (15 trials → 2, 10 → 1), at least one and
-//! never all of them. With a cumulative scope the test trials still come from the model's own
-//! day, so a today-only and a cumulative model are scored on the same windows.
+//! "Each gesture" is each **cued** gesture, not each class of the arm: a trial is an attempt at
+//! the gesture its cue showed, and one arm's rest class also holds the trials that cued a
+//! gesture only the other arm performs. Grouping by class made the right arm's rest the ≈100
+//! trials of the standardized day whose final tenth were exactly the nine rest trials of a
+//! targeted re-collection, so a model retrained after a sleeve shift never saw rest where the
+//! sleeve now was (it read every held-out rest window as wrist flexion: seed 1, session 19).
+//! By cue, a re-collection's last few rest trials are held out and the rest train.
+//!
+//! "10 %" of a cued gesture's n trials is `ceil(n / 10)` (15 trials → 2, 10 → 1), at least one
+//! and never all of them. With a cumulative scope the test trials still come from the model's
+//! own day, so a today-only and a cumulative model are scored on the same windows.
+
+use std::collections::BTreeMap;
 
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::dataset::ArmDataset;
+use crate::gesture::Gesture;
 
 /// Share of the non-test windows that train (the rest validate).
 pub const TRAIN_SHARE: f64 = 0.75;
@@ -37,15 +48,15 @@ pub fn test_trial_count(n: usize) -> usize {
 
 /// Splits a dataset; `seed` fixes the shuffle.
 pub fn split(ds: &ArmDataset, seed: u64) -> Splits {
+    // the day's trials of each cued gesture, in time order
+    let mut by_cue: BTreeMap<Gesture, Vec<u32>> = BTreeMap::new();
+    for (i, t) in ds.trials.iter().enumerate() {
+        if t.date == ds.date {
+            by_cue.entry(t.cue).or_default().push(i as u32);
+        }
+    }
     let mut test_trials = Vec::new();
-    for c in 0..ds.classes.len() as u32 {
-        let today: Vec<u32> = ds
-            .trials
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| t.class == c && t.date == ds.date)
-            .map(|(i, _)| i as u32)
-            .collect();
+    for today in by_cue.values() {
         let k = test_trial_count(today.len());
         test_trials.extend_from_slice(&today[today.len() - k..]);
     }
@@ -76,7 +87,6 @@ pub fn split(ds: &ArmDataset, seed: u64) -> Splits {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gesture::Gesture;
     use crate::learn::dataset::TrialWindows;
     use crate::signal::{Arm, CHANNELS_PER_ARM};
     use chrono::NaiveDate;
@@ -94,6 +104,7 @@ mod tests {
                         session: 1,
                         trial: (r * 3) as u32 + c,
                         class: c,
+                        cue: [Gesture::Rest, Gesture::Fist, Gesture::Pinch][c as usize],
                         windows_uv: vec![0.0; CHANNELS_PER_ARM * 4],
                     });
                 }
@@ -155,6 +166,60 @@ mod tests {
                 .iter()
                 .all(|(t, _)| d.trials[*t as usize].date == d.date)
         );
+    }
+
+    #[test]
+    fn the_final_trials_of_each_cued_gesture_are_held_out_not_of_each_class() {
+        // a right arm's day: 15 rest cues, 15 fist cues, then 30 cues of a left-only gesture
+        // (the right arm rests: class rest) and a re-collection of 3 rest cues at the end.
+        // By class, rest (48 trials) would hold out its final ceil(4.8) = 5: all three of the
+        // re-collection and two left-only ones. By cue, rest cues hold out ceil(18/10) = 2 (the
+        // re-collection's last two), the left-only cue ceil(30/10) = 3, fist 2.
+        let day = NaiveDate::from_ymd_opt(2026, 3, 2).unwrap();
+        let mut trials = Vec::new();
+        let mut push = |class: u32, cue: Gesture| {
+            let trial = trials.len() as u32;
+            trials.push(TrialWindows {
+                date: day,
+                session: 1,
+                trial,
+                class,
+                cue,
+                windows_uv: vec![0.0; CHANNELS_PER_ARM * 2],
+            });
+        };
+        for _ in 0..15 {
+            push(0, Gesture::Rest);
+            push(1, Gesture::Fist);
+        }
+        for _ in 0..30 {
+            push(0, Gesture::Supination);
+        }
+        for _ in 0..3 {
+            push(0, Gesture::Rest);
+        }
+        let d = ArmDataset {
+            arm: Arm::Right,
+            classes: vec![Gesture::Rest, Gesture::Fist],
+            date: day,
+            trials,
+            sessions: vec![1],
+            skipped_trials: 0,
+        };
+        let s = split(&d, 1);
+        let held = |cue: Gesture| -> Vec<u32> {
+            s.test_trials
+                .iter()
+                .copied()
+                .filter(|&i| d.trials[i as usize].cue == cue)
+                .collect()
+        };
+        // trials 0..30 alternate rest/fist, 30..60 supination, 60..63 the re-collection
+        assert_eq!(held(Gesture::Rest), vec![61, 62]);
+        assert_eq!(held(Gesture::Fist), vec![27, 29]);
+        assert_eq!(held(Gesture::Supination), vec![57, 58, 59]);
+        // the re-collection's first rest trial trains or validates
+        assert!(s.train.iter().chain(&s.val).any(|(t, _)| *t == 60));
     }
 
     #[test]

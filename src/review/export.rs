@@ -208,6 +208,8 @@ pub const HEADERS: [&[&str]; 11] = [
         "mean_selection_time_ms",
         "mean_completion_time_ms",
         "mean_realtime_accuracy_pct",
+        "left_resting_rest_pct",
+        "right_resting_rest_pct",
     ],
     &["day", "date", "at_utc", "reason", "note"],
     &[

@@ -230,6 +230,8 @@ pub fn motion_tests(r: &Review) -> TextTable {
                 dash(m.mean_selection_time_ms, 0),
                 dash(m.mean_completion_time_ms, 0),
                 format!("{:.1}", m.mean_realtime_accuracy_pct),
+                dash(m.left_resting_rest_pct, 1),
+                dash(m.right_resting_rest_pct, 1),
             ]
         })
         .collect();
@@ -243,6 +245,8 @@ pub fn motion_tests(r: &Review) -> TextTable {
             "selection ms",
             "completion ms",
             "accuracy %",
+            "left at rest %",
+            "right at rest %",
         ],
         rows,
     )

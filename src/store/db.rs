@@ -390,7 +390,7 @@ mod tests {
             db.flush().unwrap();
         }
         let s = Store::open(&path).unwrap();
-        assert_eq!(stored_version(&s.inner.db, &path).unwrap(), 2);
+        assert_eq!(stored_version(&s.inner.db, &path).unwrap(), SCHEMA_VERSION);
         assert!(
             s.inner
                 .db

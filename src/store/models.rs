@@ -59,7 +59,7 @@ impl TrainingScope {
 /// What training measured, kept with the model so review never retrains to know it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelMetrics {
-    /// Held-out accuracy (final 10 % of each gesture's trials), 0–1.
+    /// Held-out accuracy (final 10 % of each cued gesture's trials), 0–1.
     pub test_accuracy: f32,
     /// `confusion[true][predicted]` over the held-out windows, classes in model order.
     pub confusion: Vec<Vec<u32>>,

@@ -33,6 +33,10 @@ pub struct GestureMotionResult {
     pub correct_decisions: u32,
     /// Decisions other than rest of the resting arm during the motion period.
     pub other_arm_active: u32,
+    /// Decisions of the resting arm during the motion period (the denominator of
+    /// `other_arm_active`); 0 when no other arm was decoded, and in tests stored before schema
+    /// v3, which did not count them.
+    pub resting_arm_decisions: u32,
 }
 
 /// A whole test's totals.
@@ -109,6 +113,136 @@ impl MotionTestRecord {
         }
         out
     }
+
+    /// Per arm, the share of its decisions that were rest while the other arm was tested, 0–1
+    /// (the Motion Test's resting-arm score, [`crate::learn::motion_test`]). Arms without
+    /// counted resting decisions (one decoded arm, tests from before schema v3) are absent.
+    pub fn resting_accuracy(&self) -> BTreeMap<Arm, f64> {
+        let mut counts: BTreeMap<Arm, (u32, u32)> = BTreeMap::new();
+        for r in &self.results {
+            let Some(resting) = Arm::BOTH.into_iter().find(|a| *a != r.arm) else {
+                continue;
+            };
+            if r.resting_arm_decisions > 0 {
+                let c = counts.entry(resting).or_default();
+                c.0 += r.resting_arm_decisions;
+                c.1 += r.other_arm_active.min(r.resting_arm_decisions);
+            }
+        }
+        counts
+            .into_iter()
+            .map(|(arm, (n, active))| (arm, 1.0 - f64::from(active) / f64::from(n)))
+            .collect()
+    }
+}
+
+/// Schema v2 → v3: each result gained `resting_arm_decisions` at its end. Results sit inside
+/// the record, so old records are decoded as v2 and written again, with 0 (v2 did not count
+/// them). All of them and a marker in `meta` are written in one transaction, so a crash leaves
+/// the tree wholly v2 or wholly v3, and a re-run after the marker does nothing. A record that
+/// does not decode as v2 is left as it is, for the reader's corrupt-record error.
+pub(super) fn migrate_motion_tests_v2_to_v3(db: &sled::Db) -> sled::Result<()> {
+    use sled::Transactional;
+    use sled::transaction::TransactionError;
+    const MARKER: &[u8] = b"migrated/v3/motion_tests";
+    let tree = db.open_tree(super::schema::tree::MOTION_TESTS)?;
+    let meta = db.open_tree(super::schema::tree::META)?;
+    if meta.get(MARKER)?.is_some() {
+        return Ok(());
+    }
+    let mut rewritten = Vec::new();
+    for kv in tree.iter() {
+        let (k, v) = kv?;
+        let Ok((old, rest)) = postcard::take_from_bytes::<v2::MotionTestRecord>(&v) else {
+            continue;
+        };
+        if !rest.is_empty() {
+            continue;
+        }
+        let new = postcard::to_stdvec(&MotionTestRecord::from(old))
+            .map_err(|e| sled::Error::Unsupported(format!("motion test migration: {e}")))?;
+        rewritten.push((k, new));
+    }
+    (&tree, &meta)
+        .transaction(|(t, m)| {
+            for (k, v) in &rewritten {
+                t.insert(k, v.as_slice())?;
+            }
+            m.insert(MARKER, &[1u8][..])?;
+            Ok::<(), sled::transaction::ConflictableTransactionError<()>>(())
+        })
+        .map_err(|e| match e {
+            TransactionError::Storage(e) => e,
+            TransactionError::Abort(()) => {
+                sled::Error::Unsupported("motion test migration aborted".into())
+            }
+        })
+}
+
+/// The records as schema v2 wrote them.
+mod v2 {
+    use super::*;
+
+    #[derive(Deserialize)]
+    #[cfg_attr(test, derive(Serialize))]
+    pub struct GestureMotionResult {
+        pub arm: Arm,
+        pub gesture: Gesture,
+        pub selection_time_ms: Option<f64>,
+        pub completion_time_ms: Option<f64>,
+        pub completed: bool,
+        pub realtime_accuracy: f64,
+        pub decisions: u32,
+        pub correct_decisions: u32,
+        pub other_arm_active: u32,
+    }
+
+    #[derive(Deserialize)]
+    #[cfg_attr(test, derive(Serialize))]
+    pub struct MotionTestRecord {
+        pub user: String,
+        pub date: NaiveDate,
+        pub at_utc: String,
+        pub classifier: BTreeMap<Arm, String>,
+        pub results: Vec<GestureMotionResult>,
+        pub totals: MotionTestTotals,
+        pub stability: StabilityParams,
+        pub prepare_ms: f64,
+        pub timeout_ms: f64,
+        pub correct_to_complete: u32,
+    }
+}
+
+impl From<v2::MotionTestRecord> for MotionTestRecord {
+    fn from(r: v2::MotionTestRecord) -> Self {
+        MotionTestRecord {
+            user: r.user,
+            date: r.date,
+            at_utc: r.at_utc,
+            classifier: r.classifier,
+            results: r
+                .results
+                .into_iter()
+                .map(|g| GestureMotionResult {
+                    arm: g.arm,
+                    gesture: g.gesture,
+                    selection_time_ms: g.selection_time_ms,
+                    completion_time_ms: g.completion_time_ms,
+                    completed: g.completed,
+                    realtime_accuracy: g.realtime_accuracy,
+                    decisions: g.decisions,
+                    correct_decisions: g.correct_decisions,
+                    other_arm_active: g.other_arm_active,
+                    resting_arm_decisions: 0,
+                })
+                .collect(),
+            totals: r.totals,
+            stability: r.stability,
+            prepare_ms: r.prepare_ms,
+            timeout_ms: r.timeout_ms,
+            correct_to_complete: r.correct_to_complete,
+        }
+    }
 }
 
 impl Store {
@@ -169,5 +303,75 @@ impl Store {
             )
         })
         .transpose()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::schema::{meta_key, tree};
+
+    /// A Motion Test as schema v2 wrote it, and what it reads as in v3.
+    fn v2_and_v3() -> (Vec<u8>, MotionTestRecord) {
+        let old = v2::MotionTestRecord {
+            user: "p01".into(),
+            date: NaiveDate::from_ymd_opt(2026, 12, 3).unwrap(),
+            at_utc: "2026-12-03T10:00:00Z".into(),
+            classifier: BTreeMap::from([(Arm::Right, "model 4".to_string())]),
+            results: vec![v2::GestureMotionResult {
+                arm: Arm::Right,
+                gesture: Gesture::WristFlexion,
+                selection_time_ms: Some(180.0),
+                completion_time_ms: None,
+                completed: false,
+                realtime_accuracy: 0.5,
+                decisions: 40,
+                correct_decisions: 20,
+                other_arm_active: 7,
+            }],
+            totals: MotionTestTotals::of(&[]),
+            stability: StabilityParams::default(),
+            prepare_ms: 3000.0,
+            timeout_ms: 10_000.0,
+            correct_to_complete: 20,
+        };
+        let bytes = postcard::to_stdvec(&old).unwrap();
+        (bytes.clone(), MotionTestRecord::from(old))
+    }
+
+    #[test]
+    fn a_v2_motion_test_is_rewritten_with_uncounted_resting_decisions_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v2");
+        let (bytes, want) = v2_and_v3();
+        assert_eq!(want.results[0].resting_arm_decisions, 0);
+        assert_eq!(want.results[0].other_arm_active, 7);
+        {
+            // a v2 database: its trees, version 2 and one v2 Motion Test
+            let db = sled::open(&path).unwrap();
+            for m in &crate::store::schema::MIGRATIONS[..2] {
+                (m.apply)(&db).unwrap();
+            }
+            db.open_tree(tree::META)
+                .unwrap()
+                .insert(meta_key::SCHEMA_VERSION, &2u32.to_be_bytes())
+                .unwrap();
+            db.open_tree(tree::MOTION_TESTS)
+                .unwrap()
+                .insert("p01\0k", bytes)
+                .unwrap();
+            db.flush().unwrap();
+        }
+        let s = Store::open(&path).unwrap();
+        let read = |s: &Store| {
+            let v = s.inner.motion_tests.get("p01\0k").unwrap().unwrap();
+            postcard::from_bytes::<MotionTestRecord>(&v).unwrap()
+        };
+        assert_eq!(read(&s), want);
+        // the record has no counted resting decisions: no resting score for it
+        assert!(want.resting_accuracy().is_empty());
+        // re-running (a crash before the version was recorded) leaves the v3 record alone
+        migrate_motion_tests_v2_to_v3(&s.inner.db).unwrap();
+        assert_eq!(read(&s), want);
     }
 }

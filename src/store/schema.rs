@@ -59,6 +59,7 @@
 //! | --- | --- | --- |
 //! | 0 | 1 | create the v1 trees and id counters |
 //! | 1 | 2 | create `demonstrations` (and its `meta` description); users gain `auto_mode_switching` (false), task trials `autonomy` (teleop) and `assist` (zero counts) |
+//! | 2 | 3 | Motion Test results gain `resting_arm_decisions` (0: not counted); rewritten in one transaction with the marker `meta/migrated/v3/motion_tests` |
 
 use std::path::Path;
 
@@ -71,7 +72,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Tree names.
 pub mod tree {
@@ -397,6 +398,11 @@ pub const MIGRATIONS: &[Migration] = &[
         from: 1,
         what: "create the demonstrations tree; new user and task-trial fields",
         apply: migrate_v1_to_v2,
+    },
+    Migration {
+        from: 2,
+        what: "Motion Test results count the resting arm's decisions",
+        apply: super::motion_tests::migrate_motion_tests_v2_to_v3,
     },
 ];
 

@@ -7,7 +7,8 @@
 //! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
 //! "today" scope) and a Motion Test; then the day's task trials. After the training and after
 //! each trial the researcher checks online control with a Motion Test; when its mean real-time
-//! accuracy is below [`StudyConfig::recalibrate_below`], or the participant could not complete
+//! accuracy is below [`StudyConfig::recalibrate_below`], or an arm held rest in less than that
+//! share of its decisions while the other arm was tested, or the participant could not complete
 //! the trial, they recalibrate — log the reason (sleeve shift if
 //! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
 //! re-collection of the gestures the test found weakest, retrain on the whole day, accept each
@@ -76,7 +77,8 @@ pub struct StudyConfig {
     /// Daily collection sessions before the first training of a day (the paper: 2–6 a day,
     /// counting re-collections).
     pub collection_sessions: u32,
-    /// A Motion Test below this mean real-time accuracy (0–1) makes the researcher recalibrate.
+    /// A Motion Test below this mean real-time accuracy (0–1), or whose resting arm held rest in
+    /// less than this share of its decisions, makes the researcher recalibrate.
     pub recalibrate_below: f64,
     /// At most this many recalibrations a day (the day's time is limited).
     pub max_recalibrations: u32,
@@ -499,11 +501,28 @@ impl Study<'_> {
         let accuracy = cal.check.totals.mean_realtime_accuracy;
         let failed = matches!(after, Trigger::Failed(_)) && self.cfg.recalibrate_after_failed_trial;
         let slow = matches!(after, Trigger::Slow(..));
-        if (accuracy >= self.cfg.recalibrate_below && !failed && !slow)
+        // an arm that does not hold rest while the other is tested moves the robot at rest
+        let restless: Vec<(Arm, f64)> = cal
+            .check
+            .resting_accuracy()
+            .into_iter()
+            .filter(|(_, a)| *a < self.cfg.recalibrate_below)
+            .collect();
+        if (accuracy >= self.cfg.recalibrate_below && restless.is_empty() && !failed && !slow)
             || cal.reasons.len() as u32 >= self.cfg.max_recalibrations
         {
             return Ok(());
         }
+        let restless_note: String = restless
+            .iter()
+            .map(|(arm, a)| {
+                format!(
+                    "; the {} arm held rest in {:.0} % of its decisions while the other was tested",
+                    arm.name(),
+                    100.0 * a
+                )
+            })
+            .collect();
         let reason = self.reason();
         cal.reasons.push(reason);
         on(StudyEvent::Step {
@@ -530,11 +549,19 @@ impl Study<'_> {
                     time_s / usual_s,
                     100.0 * accuracy
                 ),
-            },
+            } + &restless_note,
         })?;
         let targeted = self.cfg.protocols.targeted.clone();
         let weakest = cal.check.online_accuracy();
-        let arms = self.arms_recollected(&targeted, &weakest)?;
+        let mut arms = self.arms_recollected(&targeted, &weakest)?;
+        // a restless arm rests through the re-collection's other-arm gestures and its rest
+        // trials: its model is retrained on that too
+        for (arm, _) in &restless {
+            if !arms.contains(arm) {
+                arms.push(*arm);
+            }
+        }
+        arms.sort();
         timed(&mut timing.collection_s, || {
             self.session(date, targeted, weakest)
         })?;
@@ -544,6 +571,7 @@ impl Study<'_> {
         let retrained = timed(&mut timing.training_s, || {
             self.train(date, &arms, fine_tune, on)
         })?;
+        let mut accepted = Vec::new();
         for new in retrained.arms {
             let old = cal.model.arms.iter().find(|a| a.arm == new.arm);
             if let Some((old, drop)) = old.and_then(|o| Some((o, rejects(&new, o)?))) {
@@ -564,11 +592,13 @@ impl Study<'_> {
                 });
                 continue;
             }
+            accepted.push(new.arm);
             cal.model.arms.retain(|a| a.arm != new.arm);
             cal.model.arms.push(new);
         }
         cal.model.arms.sort_by_key(|a| a.arm);
-        self.wear.calibrated();
+        // a sleeve whose arm kept its earlier model keeps what happened to it on record
+        self.wear.calibrated(&accepted);
         cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
         cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
         Ok(())
@@ -592,7 +622,7 @@ impl Study<'_> {
     fn reason(&self) -> RecalibrationReason {
         if self.wear.sleeve_moved() {
             RecalibrationReason::SleeveShift
-        } else if self.wear.impedance_changes > 0 {
+        } else if self.wear.impedance_changed() {
             RecalibrationReason::Impedance
         } else if self.skill.fatigue() > 0.5 {
             RecalibrationReason::Fatigue

@@ -18,14 +18,17 @@
 //!   multiplying one sleeve's impedances by a common log-normal factor (σ_ln 0.3) and a
 //!   per-electrode one (σ_ln 0.2), with one electrode in ten lifting (×4).
 //!
-//! What happened since the last calibration is kept, so the researcher's recalibration can name
-//! the reason as the paper's researchers did by looking at the sleeves: shift events, or creep
-//! that has moved a sleeve at least [`VISIBLE_MOVE_MM`] from where it was at the calibration.
+//! What happened to each sleeve since its arm's model was last calibrated is kept, so the
+//! researcher's recalibration can name the reason as the paper's researchers did by looking at
+//! the sleeves: shift events, or creep that has moved a sleeve at least [`VISIBLE_MOVE_MM`] from
+//! where it was at the calibration. A recalibration accounts only for the arms whose new model
+//! was accepted: a sleeve whose arm still decodes with the earlier model keeps its record.
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, Poisson};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::signal::Arm;
 use crate::signal::layout::ELECTRODE_PITCH_MM;
 use crate::signal::sim::Donning;
 use crate::signal::sim::sleeves::{CREEP_ALONG_MM_PER_SQRT_H, CREEP_AROUND_MM_PER_SQRT_H};
@@ -44,10 +47,11 @@ pub struct Wear {
     pub donning: Donning,
     /// Hours worn today.
     pub hours: f64,
-    /// Since the last calibration.
-    pub shifts: u32,
-    pub impedance_changes: u32,
-    /// Each sleeve's (around, along) placement at the last calibration, mm.
+    /// Shift events per sleeve (indexed by [`Arm::index`]) since its arm's last calibration.
+    pub shifts: [u32; 2],
+    /// Impedance changes per sleeve since its arm's last calibration.
+    pub impedance_changes: [u32; 2],
+    /// Each sleeve's (around, along) placement at its arm's last calibration, mm.
     calibrated_at_mm: [(f64, f64); 2],
     rng: Xoshiro256PlusPlus,
     /// Creep's own stream, so that adding it left the shift and impedance draws as they were.
@@ -60,13 +64,13 @@ impl Wear {
         let mut w = Wear {
             donning,
             hours: 0.0,
-            shifts: 0,
-            impedance_changes: 0,
+            shifts: [0; 2],
+            impedance_changes: [0; 2],
             calibrated_at_mm: [(0.0, 0.0); 2],
             rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5ee_e5ee),
             rng_creep: Xoshiro256PlusPlus::seed_from_u64(seed ^ 0xc4ee_9c4e),
         };
-        w.calibrated();
+        w.calibrated(&Arm::BOTH);
         w
     }
 
@@ -86,26 +90,29 @@ impl Wear {
         }
     }
 
-    /// The researcher recalibrated: what happened so far is accounted for.
-    pub fn calibrated(&mut self) {
-        self.shifts = 0;
-        self.impedance_changes = 0;
-        for (at, p) in self
-            .calibrated_at_mm
-            .iter_mut()
-            .zip(&self.donning.placement)
-        {
-            *at = (p.around_mm, p.along_mm);
+    /// New models of `arms` decode from now: what happened to their sleeves is accounted for.
+    pub fn calibrated(&mut self, arms: &[Arm]) {
+        for arm in arms {
+            let i = arm.index();
+            self.shifts[i] = 0;
+            self.impedance_changes[i] = 0;
+            let p = &self.donning.placement[i];
+            self.calibrated_at_mm[i] = (p.around_mm, p.along_mm);
         }
     }
 
-    /// Whether a sleeve has visibly moved since the last calibration: a shift, or creep of at
-    /// least [`VISIBLE_MOVE_MM`].
+    /// Whether a sleeve has visibly moved since its arm's last calibration: a shift, or creep of
+    /// at least [`VISIBLE_MOVE_MM`].
     pub fn sleeve_moved(&self) -> bool {
-        self.shifts > 0 || self.moved_since_calibration_mm() >= VISIBLE_MOVE_MM
+        self.shifts.iter().any(|&n| n > 0) || self.moved_since_calibration_mm() >= VISIBLE_MOVE_MM
     }
 
-    /// How far the sleeve that moved most has gone since the last calibration, mm.
+    /// Whether a sleeve's contacts changed since its arm's last calibration.
+    pub fn impedance_changed(&self) -> bool {
+        self.impedance_changes.iter().any(|&n| n > 0)
+    }
+
+    /// How far the sleeve that moved most has gone since its arm's last calibration, mm.
     pub fn moved_since_calibration_mm(&self) -> f64 {
         self.calibrated_at_mm
             .iter()
@@ -132,7 +139,7 @@ impl Wear {
         p.around_mm += n(0.3 * ELECTRODE_PITCH_MM).sample(&mut self.rng);
         p.along_mm += n(0.2 * ELECTRODE_PITCH_MM).sample(&mut self.rng);
         p.twist_rad += n(2f64.to_radians()).sample(&mut self.rng);
-        self.shifts += 1;
+        self.shifts[arm] += 1;
     }
 
     fn change_impedance(&mut self) {
@@ -149,7 +156,7 @@ impl Wear {
             };
             *z *= (common + each.sample(&mut self.rng)).exp() * lift;
         }
-        self.impedance_changes += 1;
+        self.impedance_changes[arm] += 1;
     }
 }
 
@@ -170,8 +177,8 @@ mod tests {
         let mut total = 0;
         for _ in 0..2000 {
             w.wear(3600.0);
-            total += w.shifts;
-            w.calibrated();
+            total += w.shifts.iter().sum::<u32>();
+            w.calibrated(&Arm::BOTH);
         }
         // Poisson mean 1.0 per hour: 2000 ± 3·√2000
         assert!((total as f64 - 2000.0).abs() < 135.0, "{total}");
@@ -225,8 +232,27 @@ mod tests {
         w.donning.placement[1].along_mm += 3.0;
         assert!(w.sleeve_moved(), "5 mm is");
         assert!((w.moved_since_calibration_mm() - 5.0).abs() < 1e-12);
-        w.calibrated();
+        // a recalibration whose left model alone was accepted leaves the right sleeve's record
+        w.calibrated(&[Arm::Left]);
+        assert!(
+            w.sleeve_moved(),
+            "the right arm still decodes with the earlier model"
+        );
+        w.calibrated(&[Arm::Right]);
         assert!(!w.sleeve_moved());
         assert_eq!(w.moved_since_calibration_mm(), 0.0);
+    }
+
+    #[test]
+    fn shifts_and_impedance_changes_are_counted_on_the_sleeve_they_hit() {
+        let mut w = Wear::don(Donning::nominal(), 5);
+        for _ in 0..200 {
+            w.wear(3600.0);
+        }
+        assert!(w.shifts.iter().all(|&n| n > 50), "{:?}", w.shifts);
+        assert!(w.impedance_changes.iter().all(|&n| n > 20));
+        w.calibrated(&[Arm::Right]);
+        assert_eq!(w.shifts[Arm::Right.index()], 0);
+        assert!(w.shifts[Arm::Left.index()] > 50 && w.impedance_changed());
     }
 }

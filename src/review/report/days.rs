@@ -86,6 +86,11 @@ pub struct MotionTestRow {
     pub mean_selection_time_ms: Option<f64>,
     pub mean_completion_time_ms: Option<f64>,
     pub mean_realtime_accuracy_pct: f64,
+    /// Share of the left arm's decisions that were rest while the right was tested; `None`
+    /// when not counted (tests before schema v3).
+    pub left_resting_rest_pct: Option<f64>,
+    /// The same for the right arm while the left was tested.
+    pub right_resting_rest_pct: Option<f64>,
 }
 
 /// One vocabulary decision (dated by its screening day).
@@ -171,7 +176,8 @@ pub(super) fn day_reviews(cal: &Calendar, arms: &[Arm], r: &Records) -> Vec<DayR
                 .motion_tests
                 .iter()
                 .filter(|t| t.date == date)
-                .map(|t| MotionTestRow {
+                .map(|t| (t, t.resting_accuracy()))
+                .map(|(t, resting)| MotionTestRow {
                     day: *index,
                     date,
                     at_utc: t.at_utc.clone(),
@@ -181,6 +187,8 @@ pub(super) fn day_reviews(cal: &Calendar, arms: &[Arm], r: &Records) -> Vec<DayR
                     mean_selection_time_ms: t.totals.mean_selection_time_ms,
                     mean_completion_time_ms: t.totals.mean_completion_time_ms,
                     mean_realtime_accuracy_pct: 100.0 * t.totals.mean_realtime_accuracy,
+                    left_resting_rest_pct: resting.get(&Arm::Left).map(|a| 100.0 * a),
+                    right_resting_rest_pct: resting.get(&Arm::Right).map(|a| 100.0 * a),
                 })
                 .collect(),
             vocab_decisions: r

@@ -14,7 +14,10 @@ use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
 use crate::gesture::Gesture;
-use crate::learn::motion_test::{MotionEvent, MotionItem, MotionPhase, MotionTestConfig, Tally};
+use crate::learn::motion_test::{
+    MotionEvent, MotionItem, MotionPhase, MotionTestConfig, RESTING_ARM_PASS, Tally,
+    describe_resting,
+};
 use crate::learn::{ClassifierChoice, build_classifiers};
 use crate::profile::Catalog;
 use crate::protocol::motion_runner::{
@@ -390,6 +393,15 @@ impl MotionTestScreen {
                 ),
                 theme::good(),
             ));
+            let resting = rec.resting_accuracy();
+            if let Some(line) = describe_resting(&resting) {
+                let style = if resting.values().any(|a| *a < RESTING_ARM_PASS) {
+                    theme::bad()
+                } else {
+                    theme::good()
+                };
+                lines.push(Line::styled(line, style));
+            }
         }
         lines
     }
