@@ -303,14 +303,12 @@ impl MotionTestEngine {
         };
         let tested = of(item.arm);
         let t = &mut self.tally;
-        if decisions.iter().any(|(a, _)| *a != item.arm) {
+        let resting = item.arm.other();
+        if let Some((_, g)) = decisions.iter().find(|(a, _)| *a == resting) {
             t.resting_arm_decisions += 1;
-        }
-        if Arm::BOTH
-            .iter()
-            .any(|a| *a != item.arm && of(*a) != Gesture::Rest)
-        {
-            t.other_arm_active += 1;
+            if *g != Gesture::Rest {
+                t.other_arm_active += 1;
+            }
         }
         if t.onset_ms.is_none() && tested != Gesture::Rest {
             t.onset_ms = Some(now_ms);

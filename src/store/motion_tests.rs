@@ -120,11 +120,8 @@ impl MotionTestRecord {
     pub fn resting_accuracy(&self) -> BTreeMap<Arm, f64> {
         let mut counts: BTreeMap<Arm, (u32, u32)> = BTreeMap::new();
         for r in &self.results {
-            let Some(resting) = Arm::BOTH.into_iter().find(|a| *a != r.arm) else {
-                continue;
-            };
             if r.resting_arm_decisions > 0 {
-                let c = counts.entry(resting).or_default();
+                let c = counts.entry(r.arm.other()).or_default();
                 c.0 += r.resting_arm_decisions;
                 c.1 += r.other_arm_active.min(r.resting_arm_decisions);
             }

@@ -176,19 +176,21 @@ pub(super) fn day_reviews(cal: &Calendar, arms: &[Arm], r: &Records) -> Vec<DayR
                 .motion_tests
                 .iter()
                 .filter(|t| t.date == date)
-                .map(|t| (t, t.resting_accuracy()))
-                .map(|(t, resting)| MotionTestRow {
-                    day: *index,
-                    date,
-                    at_utc: t.at_utc.clone(),
-                    tested: t.totals.tested,
-                    completed: t.totals.completed,
-                    completion_rate_pct: 100.0 * t.totals.completion_rate,
-                    mean_selection_time_ms: t.totals.mean_selection_time_ms,
-                    mean_completion_time_ms: t.totals.mean_completion_time_ms,
-                    mean_realtime_accuracy_pct: 100.0 * t.totals.mean_realtime_accuracy,
-                    left_resting_rest_pct: resting.get(&Arm::Left).map(|a| 100.0 * a),
-                    right_resting_rest_pct: resting.get(&Arm::Right).map(|a| 100.0 * a),
+                .map(|t| {
+                    let resting = t.resting_accuracy();
+                    MotionTestRow {
+                        day: *index,
+                        date,
+                        at_utc: t.at_utc.clone(),
+                        tested: t.totals.tested,
+                        completed: t.totals.completed,
+                        completion_rate_pct: 100.0 * t.totals.completion_rate,
+                        mean_selection_time_ms: t.totals.mean_selection_time_ms,
+                        mean_completion_time_ms: t.totals.mean_completion_time_ms,
+                        mean_realtime_accuracy_pct: 100.0 * t.totals.mean_realtime_accuracy,
+                        left_resting_rest_pct: resting.get(&Arm::Left).map(|a| 100.0 * a),
+                        right_resting_rest_pct: resting.get(&Arm::Right).map(|a| 100.0 * a),
+                    }
                 })
                 .collect(),
             vocab_decisions: r
