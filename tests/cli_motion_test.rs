@@ -32,6 +32,15 @@ fn fails(cmd: &mut Command) -> String {
 const DAY: &str = "2026-12-14";
 const QUICK_ARGS: [&str; 6] = ["--headless", "--speed", "100", "--date", DAY, "--no-redo"];
 
+/// User P01 from the study participant's profile template.
+fn create_p01(d: &Path) {
+    bin(d)
+        .args(["user", "create", "--id", "P01", "--template"])
+        .arg(repo("profiles/study-participant.toml"))
+        .assert()
+        .success();
+}
+
 /// MVC and a short daily collection on DAY for user P01.
 fn calibrate(d: &Path) {
     for (protocol, sets, reps) in [("mvc.toml", 1, 1), ("daily-calibration.toml", 2, 2)] {
@@ -42,20 +51,25 @@ fn calibrate(d: &Path) {
     }
 }
 
+/// P01's Motion Test on DAY at 100x with `extra` options, as the table.
+fn motion_test_table(d: &Path, extra: &[&str]) -> String {
+    let base = [
+        "motion-test",
+        "--user",
+        "P01",
+        "--day",
+        DAY,
+        "--speed",
+        "100",
+    ];
+    ok(bin(d).args(base).args(extra))
+}
+
 /// P01's Motion Test on DAY at 100x (4 s timeout, 1.5 s relax) with `extra` options, as JSON.
 fn motion_test_json(d: &Path, extra: &[&str]) -> serde_json::Value {
-    let json = ok(bin(d)
-        .args([
-            "motion-test",
-            "--user",
-            "P01",
-            "--day",
-            DAY,
-            "--speed",
-            "100",
-        ])
-        .args(["--timeout-s", "4", "--prepare-s", "1.5", "--format", "json"])
-        .args(extra));
+    let mut args = vec!["--timeout-s", "4", "--prepare-s", "1.5", "--format", "json"];
+    args.extend_from_slice(extra);
+    let json = motion_test_table(d, &args);
     serde_json::from_str(&json).expect(&json)
 }
 
@@ -63,11 +77,7 @@ fn motion_test_json(d: &Path, extra: &[&str]) -> serde_json::Value {
 fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    bin(d)
-        .args(["user", "create", "--id", "P01", "--template"])
-        .arg(repo("profiles/study-participant.toml"))
-        .assert()
-        .success();
+    create_p01(d);
     // no collection yet: a clear one-line error
     let e = fails(bin(d).args([
         "motion-test",
@@ -89,6 +99,11 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     let e = fails(bin(d).args(["motion-test", "--user", "P01", "--shift-around-mm", "500"]));
     assert!(
         e.contains("invalid --shift-around-mm 500: must be -120 to 120 mm"),
+        "{e}"
+    );
+    let e = fails(bin(d).args(["motion-test", "--user", "P01", "--impedance-factor", "0"]));
+    assert!(
+        e.contains("invalid --impedance-factor 0: must be 0.25 to 8"),
         "{e}"
     );
 
@@ -146,19 +161,7 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     assert!((rate - completed as f64 / 6.0).abs() < 1e-9);
 
     // the table names every gesture and the totals
-    let table = ok(bin(d).args([
-        "motion-test",
-        "--user",
-        "P01",
-        "--day",
-        DAY,
-        "--speed",
-        "100",
-        "--timeout-s",
-        "2",
-        "--prepare-s",
-        "1",
-    ]));
+    let table = motion_test_table(d, &["--timeout-s", "2", "--prepare-s", "1"]);
     assert!(
         table.contains("wrist-flexion")
             && table.contains("totals:")
@@ -178,21 +181,10 @@ fn a_motion_test_is_measured_stored_and_feeds_targeted_recollection() {
     );
 
     // targeted re-collection takes the two least accurate gestures of the latest test
-    let latest = ok(bin(d).args([
-        "motion-test",
-        "--user",
-        "P01",
-        "--day",
-        DAY,
-        "--speed",
-        "100",
-        "--timeout-s",
-        "2",
-        "--prepare-s",
-        "1",
-        "--format",
-        "json",
-    ]));
+    let latest = motion_test_table(
+        d,
+        &["--timeout-s", "2", "--prepare-s", "1", "--format", "json"],
+    );
     let v: serde_json::Value = serde_json::from_str(&latest).unwrap();
     let mut acc: BTreeMap<Gesture, f64> = BTreeMap::new();
     for r in v["results"].as_array().unwrap() {
@@ -320,4 +312,50 @@ fn a_headless_live_trial_is_printed_and_stored() {
             "rate-limited slot: {c:?}"
         );
     }
+}
+
+/// Every contact at three times its impedance raises each electrode's noise (0.04 µV per kΩ,
+/// docs/SIMULATION.md) well above the floor the day's models learnt rest at; the simulated
+/// participant's weak residual EMG is little above that floor, so the models read the resting
+/// arm as a motion. The resting arms' score shows it. (The paper's full cue timing, two sets of
+/// two repetitions: the shortened test protocols keep too little rest to train a usable model.)
+#[test]
+fn contacts_at_three_times_their_impedance_make_the_models_read_rest_as_a_motion() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    create_p01(d);
+    for protocol in ["mvc.toml", "daily-calibration.toml"] {
+        let text = std::fs::read_to_string(repo(&format!("sessions/{protocol}"))).unwrap();
+        let text = text
+            .replace("sets = 5", "sets = 2")
+            .replace("repetitions = 3", "repetitions = 2");
+        let path = d.join(protocol);
+        std::fs::write(&path, text).unwrap();
+        ok(bin(d)
+            .args(["collect", "--user", "P01", "--protocol"])
+            .arg(&path)
+            .args(QUICK_ARGS));
+    }
+    ok(bin(d).args(["train", "--user", "P01", "--day", DAY]));
+    let resting = |v: &serde_json::Value| {
+        let (mut n, mut active) = (0.0, 0.0);
+        for r in v["results"].as_array().unwrap() {
+            n += r["resting_arm_decisions"].as_f64().unwrap();
+            active += r["other_arm_active"].as_f64().unwrap();
+        }
+        1.0 - active / n
+    };
+    let donned = motion_test_json(d, &[]);
+    let raised = motion_test_json(d, &["--impedance-factor", "3"]);
+    assert!(
+        resting(&donned) >= 0.85 && resting(&raised) < 0.5,
+        "resting arms held rest in {} of their decisions at 3x impedance, {} as donned",
+        resting(&raised),
+        resting(&donned)
+    );
+    let table = motion_test_table(d, &["--impedance-factor", "3"]);
+    assert!(
+        table.contains("every contact impedance of both sleeves x3 from the day's donning"),
+        "{table}"
+    );
 }

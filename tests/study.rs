@@ -99,6 +99,20 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
         }
         let recal = store.recalibrations("p-sim", Some(d.date)).unwrap();
         assert_eq!(recal.len() as u32, d.recalibrations);
+        // the morning's contact check, and a re-check before every recalibration, stored as
+        // the day's donning checks: fresh simulated donnings have no faulty electrodes
+        let donnings = store.donnings("p-sim", Some(d.date)).unwrap();
+        assert_eq!(donnings.len() as u32, 1 + d.recalibrations, "day {}", d.day);
+        assert!(
+            donnings
+                .iter()
+                .all(|c| c.passed && c.verdicts.len() == 256 && c.checklist.len() == 5)
+        );
+        assert!(
+            recal
+                .iter()
+                .all(|r| r.note.contains("; contact re-check: rest RMS left "))
+        );
         assert_eq!(d.collection_sessions, 1 + d.recalibrations);
         for a in [d.left_test_accuracy, d.right_test_accuracy] {
             let a = a.unwrap();
@@ -181,6 +195,11 @@ fn a_failed_check_after_training_recalibrates_before_the_first_task() {
         "{}",
         recal[0].note
     );
+    // the researcher re-checked the contacts: the note gives each arm's rest RMS against
+    // the morning's
+    assert!(recal[0].note.contains("contact re-check: rest RMS left "));
+    assert!(recal[0].note.contains("the calibration's), right "));
+    assert_eq!(store.donnings("p-morning", Some(d.date)).unwrap().len(), 2);
     // the recalibration comes before the first task, and every check is stored
     let at = |prefix: &str| steps.iter().position(|s| s.starts_with(prefix)).unwrap();
     assert!(at("recalibration") < at("task "), "{steps:?}");

@@ -58,12 +58,19 @@ pub struct MotionTestArgs {
     /// Move both simulated sleeves this far along the forearm from the day's donning, mm.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub shift_along_mm: f64,
+    /// Multiply every contact impedance of both simulated sleeves by this factor from the day's
+    /// donning (1 = as donned): how far contacts may change (sweat drying, a loosened sleeve)
+    /// before the day's models read rest as a motion.
+    #[arg(long, default_value_t = 1.0)]
+    pub impedance_factor: f64,
 }
 
 /// Largest sleeve shift `motion-test` simulates around the forearm: half its circumference.
 const MAX_SHIFT_AROUND_MM: f64 = 120.0;
 /// Largest shift along the forearm: half the grid's length.
 const MAX_SHIFT_ALONG_MM: f64 = 60.0;
+/// Range of `--impedance-factor`: from a freshly wetted contact to a nearly lifted one.
+const IMPEDANCE_FACTOR_RANGE: std::ops::RangeInclusive<f64> = 0.25..=8.0;
 
 pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     if let Some(s) = a.speed
@@ -88,11 +95,22 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
             bail!("invalid {flag} {mm}: must be -{max} to {max} mm");
         }
     }
+    let f = a.impedance_factor;
+    if !(f.is_finite() && IMPEDANCE_FACTOR_RANGE.contains(&f)) {
+        bail!(
+            "invalid --impedance-factor {f}: must be {} to {}",
+            IMPEDANCE_FACTOR_RANGE.start(),
+            IMPEDANCE_FACTOR_RANGE.end()
+        );
+    }
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
     let mut sleeves = crate::signal::sim::day_config(a.seed, date, a.mains);
-    sleeves.donning = sleeves.donning.shifted(a.shift_around_mm, a.shift_along_mm);
+    sleeves.donning = sleeves
+        .donning
+        .shifted(a.shift_around_mm, a.shift_along_mm)
+        .with_impedance_factor(f);
     let (source, control) = crate::signal::sim::prefetched_sleeves(sleeves)?;
     let clock: Arc<dyn Clock> = match a.speed {
         Some(s) => Arc::new(ScaledClock::new(s)),
@@ -154,6 +172,12 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
                 println!(
                     "both sleeves shifted {} mm around and {} mm along the forearm from the day's donning",
                     a.shift_around_mm, a.shift_along_mm
+                );
+            }
+            if a.impedance_factor != 1.0 {
+                println!(
+                    "every contact impedance of both sleeves x{} from the day's donning",
+                    a.impedance_factor
                 );
             }
             print!("{}", table(&record))

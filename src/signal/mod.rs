@@ -14,6 +14,7 @@ pub mod pipeline;
 pub mod prefetch;
 pub mod quality;
 pub mod raw;
+pub mod rest_check;
 pub mod sim;
 pub mod source;
 pub mod window;

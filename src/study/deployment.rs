@@ -27,6 +27,7 @@ use chrono::NaiveDate;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::contacts::{self, Contacts};
 use super::outcome::{DayOutcome, DayTiming, StudyOutcome, Summary, TaskOutcome};
 use super::practice::Skill;
 use super::schedule::{DayPlan, PlannedTask, day_plan};
@@ -52,7 +53,8 @@ use crate::protocol::plan::cued_gestures;
 use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::robot::tasks::{Task, TaskId};
 use crate::signal::acquisition::AcquisitionConfig;
-use crate::signal::sim::{SimControl, day_config, prefetched_sleeves};
+use crate::signal::rest_check::{RestCheck, check_at_rest};
+use crate::signal::sim::{SimControl, SimulatedSleeves, day_config, prefetched_sleeves};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{
     Day, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason,
@@ -223,7 +225,9 @@ pub fn run_study(
         skill: Skill::default(),
         rng: Xoshiro256PlusPlus::seed_from_u64(cfg.seed ^ 0x57_0d1e),
         seeds: 0,
+        contact_checks: 0,
         wear: Wear::don(crate::signal::sim::Donning::nominal(), cfg.seed),
+        contacts: Contacts::default(),
         day: 0,
         usual: UsualTimes::default(),
     };
@@ -319,7 +323,10 @@ struct Study<'a> {
     rng: Xoshiro256PlusPlus,
     /// Activities started so far: each gets its own noise seed.
     seeds: u64,
+    /// Contact checks run so far: each gets its own noise seed, apart from the activities'.
+    contact_checks: u64,
     wear: Wear,
+    contacts: Contacts,
     day: u32,
     /// The completed trials' times, for "slower than usual".
     usual: UsualTimes,
@@ -371,6 +378,9 @@ impl Study<'_> {
         self.skill.new_day();
         let day_seed = self.next_seed();
         self.wear = Wear::don(day_config(self.cfg.seed, date, MAINS_HZ).donning, day_seed);
+        // the donning checklist's contact check, before anything is collected
+        let donned = self.contact_check(date)?;
+        self.contacts.calibrated(&Arm::BOTH, &donned);
 
         // morning calibration
         timed(&mut timing.collection_s, || {
@@ -523,7 +533,9 @@ impl Study<'_> {
                 )
             })
             .collect();
-        let reason = self.reason();
+        // the researcher re-checks the contacts at rest before re-collecting
+        let recheck = self.contact_check(date)?;
+        let reason = self.reason(&recheck);
         cal.reasons.push(reason);
         on(StudyEvent::Step {
             day: self.day,
@@ -549,7 +561,8 @@ impl Study<'_> {
                     time_s / usual_s,
                     100.0 * accuracy
                 ),
-            } + &restless_note,
+            } + &restless_note
+                + &self.contacts.note(&recheck),
         })?;
         let targeted = self.cfg.protocols.targeted.clone();
         let weakest = cal.check.online_accuracy();
@@ -599,6 +612,7 @@ impl Study<'_> {
         cal.model.arms.sort_by_key(|a| a.arm);
         // a sleeve whose arm kept its earlier model keeps what happened to it on record
         self.wear.calibrated(&accepted);
+        self.contacts.calibrated(&accepted, &recheck);
         cal.check = timed(&mut timing.motion_tests_s, || self.motion_test(date))?;
         cal.motion_acc.push(cal.check.totals.mean_realtime_accuracy);
         Ok(())
@@ -618,11 +632,12 @@ impl Study<'_> {
             .is_some_and(|v| v.len() > 3))
     }
 
-    /// What the researcher sees as the cause of degraded control.
-    fn reason(&self) -> RecalibrationReason {
+    /// What the researcher sees as the cause of degraded control: a sleeve that moved, else
+    /// contacts whose rest RMS rose (`recheck`), else the participant's fatigue.
+    fn reason(&self, recheck: &RestCheck) -> RecalibrationReason {
         if self.wear.sleeve_moved() {
             RecalibrationReason::SleeveShift
-        } else if self.wear.impedance_changed() {
+        } else if self.contacts.impedance_changed(recheck) {
             RecalibrationReason::Impedance
         } else if self.skill.fatigue() > 0.5 {
             RecalibrationReason::Fatigue
@@ -639,6 +654,33 @@ impl Study<'_> {
         cfg.seed = self.next_seed();
         self.skill.tire(&mut cfg.participant);
         prefetched_sleeves(cfg).map_err(|e| e.to_string())
+    }
+
+    /// A contact check at rest on the sleeves as worn now, stored as a donning check of the day
+    /// (the baseline of the live contact gate from then on). Its noise seed comes from its own
+    /// count, so adding the checks left every activity's seed as it was; its few seconds are
+    /// not counted as wear.
+    fn contact_check(&mut self, date: NaiveDate) -> Result<RestCheck, StudyError> {
+        let what = "contact check";
+        self.contact_checks += 1;
+        let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
+        cfg.donning = self.wear.donning.clone();
+        cfg.seed = (self.cfg.seed ^ 0x00c0_47ac_7c4e_c4ee)
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            .wrapping_add(self.contact_checks);
+        let mut sleeves =
+            SimulatedSleeves::new(cfg).map_err(|e| self.step_err(what)(e.to_string()))?;
+        let check = check_at_rest(
+            &mut sleeves,
+            Some(MAINS_HZ),
+            contacts::SETTLE_S,
+            contacts::SPANS,
+            contacts::SPAN_S,
+        )
+        .map_err(|e| self.step_err(what)(e.to_string()))?;
+        let record = contacts::donning_record(&self.cfg.user, date, now_utc(), &check);
+        self.store.add_donning(&record)?;
+        Ok(check)
     }
 
     fn acquisition() -> AcquisitionConfig {

@@ -3,6 +3,7 @@
 //! the robot through a task as a scripted user (`pilot`), and the twelve-day deployment in
 //! silico (`deployment`) with its practice, fatigue, sleeve wear and questionnaire models.
 
+pub mod contacts;
 pub mod cue_follower;
 pub mod deployment;
 pub mod motion_follower;

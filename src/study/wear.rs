@@ -21,8 +21,11 @@
 //! What happened to each sleeve since its arm's model was last calibrated is kept, so the
 //! researcher's recalibration can name the reason as the paper's researchers did by looking at
 //! the sleeves: shift events, or creep that has moved a sleeve at least [`VISIBLE_MOVE_MM`] from
-//! where it was at the calibration. A recalibration accounts only for the arms whose new model
-//! was accepted: a sleeve whose arm still decodes with the earlier model keeps its record.
+//! where it was at the calibration. An impedance change cannot be seen on the sleeve: the
+//! researcher names it from the contact re-check's rest RMS ([`super::contacts`]); the counts
+//! here are the simulation's ground truth, for analysis. A recalibration accounts only for the
+//! arms whose new model was accepted: a sleeve whose arm still decodes with the earlier model
+//! keeps its record.
 
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, Poisson};
@@ -105,11 +108,6 @@ impl Wear {
     /// at least [`VISIBLE_MOVE_MM`].
     pub fn sleeve_moved(&self) -> bool {
         self.shifts.iter().any(|&n| n > 0) || self.moved_since_calibration_mm() >= VISIBLE_MOVE_MM
-    }
-
-    /// Whether a sleeve's contacts changed since its arm's last calibration.
-    pub fn impedance_changed(&self) -> bool {
-        self.impedance_changes.iter().any(|&n| n > 0)
     }
 
     /// How far the sleeve that moved most has gone since its arm's last calibration, mm.
@@ -253,6 +251,6 @@ mod tests {
         assert!(w.impedance_changes.iter().all(|&n| n > 20));
         w.calibrated(&[Arm::Right]);
         assert_eq!(w.shifts[Arm::Right.index()], 0);
-        assert!(w.shifts[Arm::Left.index()] > 50 && w.impedance_changed());
+        assert!(w.shifts[Arm::Left.index()] > 50 && w.impedance_changes[Arm::Left.index()] > 20);
     }
 }

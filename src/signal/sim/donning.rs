@@ -106,6 +106,18 @@ impl Donning {
         self
     }
 
+    /// Every contact impedance of both sleeves multiplied by `factor`: sweat drying or a
+    /// sleeve loosening raises them all (more electrode noise, hum and drift on every channel),
+    /// to test how far a model trained before it holds.
+    pub fn with_impedance_factor(mut self, factor: f64) -> Self {
+        for p in &mut self.placement {
+            for z in &mut p.impedance_kohm {
+                *z *= factor;
+            }
+        }
+        self
+    }
+
     /// Adds one faulty contact of each kind at seeded positions on each arm (for demos/tests).
     pub fn with_demo_faults(mut self, seed: u64) -> Self {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x00ba_dc04_7ac7);
