@@ -27,7 +27,7 @@ use chrono::NaiveDate;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::contacts::{self, Contacts};
+use super::contacts::{self, ContactCheck, Contacts};
 use super::outcome::{DayOutcome, DayTiming, StudyOutcome, Summary, TaskOutcome};
 use super::practice::Skill;
 use super::schedule::{DayPlan, PlannedTask, day_plan};
@@ -53,7 +53,7 @@ use crate::protocol::plan::cued_gestures;
 use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::robot::tasks::{Task, TaskId};
 use crate::signal::acquisition::AcquisitionConfig;
-use crate::signal::rest_check::{RestCheck, check_at_rest};
+use crate::signal::rest_check::check_at_rest;
 use crate::signal::sim::{SimControl, SimulatedSleeves, day_config, prefetched_sleeves};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{
@@ -633,8 +633,9 @@ impl Study<'_> {
     }
 
     /// What the researcher sees as the cause of degraded control: a sleeve that moved, else
-    /// contacts whose rest RMS rose (`recheck`), else the participant's fatigue.
-    fn reason(&self, recheck: &RestCheck) -> RecalibrationReason {
+    /// contacts whose rest RMS rose or that went faulty (`recheck`), else the participant's
+    /// fatigue.
+    fn reason(&self, recheck: &ContactCheck) -> RecalibrationReason {
         if self.wear.sleeve_moved() {
             RecalibrationReason::SleeveShift
         } else if self.contacts.impedance_changed(recheck) {
@@ -660,7 +661,7 @@ impl Study<'_> {
     /// (the baseline of the live contact gate from then on). Its noise seed comes from its own
     /// count, so adding the checks left every activity's seed as it was; its few seconds are
     /// not counted as wear.
-    fn contact_check(&mut self, date: NaiveDate) -> Result<RestCheck, StudyError> {
+    fn contact_check(&mut self, date: NaiveDate) -> Result<ContactCheck, StudyError> {
         let what = "contact check";
         self.contact_checks += 1;
         let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
@@ -678,9 +679,9 @@ impl Study<'_> {
             contacts::SPAN_S,
         )
         .map_err(|e| self.step_err(what)(e.to_string()))?;
-        let record = contacts::donning_record(&self.cfg.user, date, now_utc(), &check);
+        let (read, record) = contacts::judge(&self.cfg.user, date, now_utc(), &check);
         self.store.add_donning(&record)?;
-        Ok(check)
+        Ok(read)
     }
 
     fn acquisition() -> AcquisitionConfig {
