@@ -3,14 +3,16 @@
 //! the same runners as the CLI and the TUI (simulated EMG → filters → CNN → decoder → robot),
 //! and everything lands in the store as a real user's data would.
 //!
-//! A day ([`day_plan`]): the sleeves are donned ([`Wear`]); MVC; two daily collection
+//! A day ([`day_plan`]): the sleeves are donned ([`Wear`]) and their contacts checked at rest
+//! ([`contacts`], stored as the day's donning check); MVC; two daily collection
 //! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
 //! "today" scope) and a Motion Test; then the day's task trials. After the training and after
 //! each trial the researcher checks online control with a Motion Test; when its mean real-time
 //! accuracy is below [`StudyConfig::recalibrate_below`], or an arm held rest in less than that
 //! share of its decisions while the other arm was tested, or the participant could not complete
-//! the trial, they recalibrate — log the reason (sleeve shift if
-//! the sleeve moved since the last calibration, else impedance, else fatigue), run a targeted
+//! the trial, they recalibrate — re-check the contacts, log the reason (sleeve shift if
+//! the sleeve moved since the last calibration, else impedance if the re-check's rest RMS rose
+//! or electrodes went faulty, else fatigue), run a targeted
 //! re-collection of the gestures the test found weakest, retrain on the whole day, accept each
 //! retrained model unless its held-out accuracy fell far below the one it replaces
 //! ([`REJECT_RETRAINED_BELOW`]), and check again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
