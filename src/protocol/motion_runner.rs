@@ -1,5 +1,5 @@
 //! The Motion Test runner: the background thread that runs the live loop — stream → pipeline →
-//! per arm the classifier's probabilities for its 128 RMS values → [`StabilityFilter`] →
+//! per arm the classifier's probabilities for its 128 RMS values → [`StabilityFilter`](crate::control::stability::StabilityFilter) →
 //! [`MotionTestEngine`] — lets the simulated participant attempt each cued gesture, and stores
 //! the result when the test finishes. A cancelled test stores nothing (partial results must not
 //! pick the gestures of targeted re-collection).

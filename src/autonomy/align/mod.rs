@@ -13,7 +13,7 @@
 //! |---|---|---|
 //! | [`detector`] | the detector model: object attributes, text match, seeded appearance noise, visibility, confidence, masks → 2-D boxes and 3-D centroids; `detect_in_head_view` renders and detects through the `Robot` trait | nalgebra (back-projection), rand / rand_distr / rand_xoshiro (seeded noise) |
 //! | [`ik`] | the alignment configuration: heading that puts the target on the arm's line (−y of the base), lift for the grasp centre at the target's height | nalgebra, `robot::kinematics` |
-//! | [`blend`] | α from confidence, `u = u_h + α·u_a` on base rotation and lift | — |
+//! | [`blend`](mod@blend) | α from confidence, `u = u_h + α·u_a` on base rotation and lift | — |
 //! | [`aligner`] | [`Aligner`]: target, α, per-tick saturated proportional `u_a`, done within 2° / 1 cm | — |
 //!
 //! **The detector model** (details in [`detector`]): each object has weighted descriptive

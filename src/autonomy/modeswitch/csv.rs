@@ -1,5 +1,5 @@
 //! Researchers' feature files: CSV with the header `distance,alignment,mode` — distance (m),
-//! alignment (rad, the angle of [`features`](super::features)) and mode (0 translation,
+//! alignment (rad, the angle of [`features`](fn@super::features)) and mode (0 translation,
 //! 1 wrist). Errors name the file, line, field and value.
 
 use std::io::Write;

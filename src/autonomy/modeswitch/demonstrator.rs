@@ -7,7 +7,7 @@
 //! - **Robot.** The base drives along its x axis from the origin (heading 0); translation-type
 //!   modes move base, lift and arm, the wrist mode wrist yaw, pitch and roll. The end effector
 //!   is the grasp centre with the gripper frame's orientation from
-//!   [`kinematics::forward`](crate::robot::kinematics::forward). The joints move kinematically
+//!   [`crate::robot::kinematics::forward`]. The joints move kinematically
 //!   (no rapier): the demonstrator, not the physics, is what is being modelled.
 //! - **Tasks.** Both start from the same configuration (gripper pointing forward, arm
 //!   retracted). `side-grasp`: the gripper horizontal, pointing out to the robot's right at a

@@ -3,7 +3,7 @@
 //! | file | holds |
 //! |---|---|
 //! | [`demo`] | the recorded demonstration (shared with live control and the store) |
-//! | [`features`] | x1 = distance to the goal (m), x2 = rotation angle to the goal (rad) |
+//! | [`features`](mod@features) | x1 = distance to the goal (m), x2 = rotation angle to the goal (rad) |
 //! | [`svm`] | `ModeSwitchModel`: libsvm-rs RBF C-SVC (C = 1, γ = 10), fast predict, JSON |
 //! | [`auto`] | the online hysteresis: hold → announced pending switch → switch; refractory |
 //! | [`demonstrator`] | simulated demonstrators (two strategies, two grasps on the Stretch) |

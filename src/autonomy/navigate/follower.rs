@@ -11,27 +11,27 @@ use crate::robot::stretch::limit_base_twist;
 /// robot allows them, else ours (said so).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RppParams {
-    /// [`desired_linear_vel`] 0.3 m/s: the cap (Nav2's default 0.5 is above it).
+    /// `desired_linear_vel` 0.3 m/s: the cap (Nav2's default 0.5 is above it).
     pub desired_linear_mps: f64,
-    /// [`lookahead_dist`] 0.6 m (fixed lookahead; Nav2's default, velocity scaling off).
+    /// `lookahead_dist` 0.6 m (fixed lookahead; Nav2's default, velocity scaling off).
     pub lookahead_m: f64,
-    /// [`regulated_linear_scaling_min_radius`] 0.9 m: below this turning radius speed scales
+    /// `regulated_linear_scaling_min_radius` 0.9 m: below this turning radius speed scales
     /// with the radius.
     pub min_radius_m: f64,
-    /// [`regulated_linear_scaling_min_speed`] 0.1 m/s (ours: Nav2's 0.25 is most of our cap).
+    /// `regulated_linear_scaling_min_speed` 0.1 m/s (ours: Nav2's 0.25 is most of our cap).
     pub min_regulated_mps: f64,
-    /// [`approach_velocity_scaling_dist`] 0.6 m and [`min_approach_linear_velocity`] 0.05 m/s.
+    /// `approach_velocity_scaling_dist` 0.6 m and `min_approach_linear_velocity` 0.05 m/s.
     pub approach_dist_m: f64,
     pub min_approach_mps: f64,
-    /// [`rotate_to_heading_min_angle`] 0.785 rad: rotate in place above this heading error.
+    /// `rotate_to_heading_min_angle` 0.785 rad: rotate in place above this heading error.
     pub rotate_min_angle_rad: f64,
-    /// [`rotate_to_heading_angular_vel`] 1.0 rad/s (ours: Nav2's 1.8 is near Stretch's 1.9
+    /// `rotate_to_heading_angular_vel` 1.0 rad/s (ours: Nav2's 1.8 is near Stretch's 1.9
     /// limit; gentler for a supervised user), approached proportionally (gain below).
     pub rotate_max_radps: f64,
     /// Proportional gain of rotation in place (1/s), so turns end without overshoot at 10 Hz.
     pub rotate_gain_per_s: f64,
-    /// Goal checker: [`xy_goal_tolerance`] 0.10 m (ours, Nav2's 0.25 is loose for a doorway
-    /// spot) and [`yaw_goal_tolerance`] 0.15 rad.
+    /// Goal checker: `xy_goal_tolerance` 0.10 m (ours, Nav2's 0.25 is loose for a doorway
+    /// spot) and `yaw_goal_tolerance` 0.15 rad.
     pub xy_goal_tolerance_m: f64,
     pub yaw_goal_tolerance_rad: f64,
 }

@@ -14,7 +14,7 @@ pub struct Path {
 /// Where a point projects onto a path.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Projection {
-    /// The segment index (points[i] → points[i + 1]).
+    /// The segment index (`points[i]` → `points[i + 1]`).
     pub segment: usize,
     /// The nearest point on the path.
     pub point: [f64; 2],

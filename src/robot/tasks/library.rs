@@ -243,7 +243,7 @@ fn turning_clearance_m(b: &BasePose) -> f64 {
 }
 
 /// Whether a drive's pose moved from `from` to `to` keeps the base as clear of the furniture
-/// as the plans keep a grasp's ([`APPROACH_CLEARANCE_M`]), or at least as clear as it was.
+/// as the plans keep a grasp's (`APPROACH_CLEARANCE_M`), or at least as clear as it was.
 /// `turning`: the user turns the base in place there (a waypoint between legs), so the disc
 /// that turn sweeps counts, not the footprint at the pose's heading. A replayed cup trial's
 /// re-aimed waypoint 6 cm nearer the wheelchair had the base turn into it and stick there.
