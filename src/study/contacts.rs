@@ -34,8 +34,9 @@ pub const SPAN_S: f64 = 0.5;
 pub struct ContactCheck {
     /// Each arm's rest RMS, µV ([`RestCheck::rest_rms_uv`]).
     pub rest_rms_uv: [Option<f64>; 2],
-    /// Every electrode's verdict over the check's spans, as the donning gate judges it (256).
-    pub verdicts: Vec<ContactVerdict>,
+    /// The check as the day's donning record: every electrode's verdict over the check's
+    /// spans, as the donning gate judges it (256).
+    pub record: DonningRecord,
 }
 
 /// Each arm's contacts when its active model was calibrated.
@@ -55,6 +56,7 @@ impl Contacts {
             self.at_calibration_uv[arm.index()] = check.rest_rms_uv[arm.index()];
             for c in arm.channels() {
                 self.faulty_at_calibration[c] = check
+                    .record
                     .verdicts
                     .get(c)
                     .is_none_or(|v| *v != ContactVerdict::Ok);
@@ -67,7 +69,11 @@ impl Contacts {
         Arm::BOTH.map(|arm| {
             arm.channels()
                 .filter(|&c| {
-                    let faulty = now.verdicts.get(c).is_none_or(|v| *v != ContactVerdict::Ok);
+                    let faulty = now
+                        .record
+                        .verdicts
+                        .get(c)
+                        .is_none_or(|v| *v != ContactVerdict::Ok);
                     faulty && !self.faulty_at_calibration.get(c).copied().unwrap_or(false)
                 })
                 .count()
@@ -128,19 +134,13 @@ impl Contacts {
     }
 }
 
-/// The check as the researcher reads it, and as the day's donning record ([`donning_record`]).
-pub fn judge(
-    user: &str,
-    date: NaiveDate,
-    at_utc: String,
-    check: &RestCheck,
-) -> (ContactCheck, DonningRecord) {
-    let record = donning_record(user, date, at_utc, check);
-    let read = ContactCheck {
+/// The check as the researcher reads it: its rest RMS and its donning record
+/// ([`donning_record`]).
+pub fn judge(user: &str, date: NaiveDate, at_utc: String, check: &RestCheck) -> ContactCheck {
+    ContactCheck {
         rest_rms_uv: check.rest_rms_uv,
-        verdicts: record.verdicts.clone(),
-    };
-    (read, record)
+        record: donning_record(user, date, at_utc, check),
+    }
 }
 
 /// The check as the day's donning record: every checklist step confirmed (the researcher
@@ -204,7 +204,6 @@ mod tests {
             "t".into(),
             &rest_check(left_uv, right_uv, bad_left),
         )
-        .0
     }
 
     #[test]

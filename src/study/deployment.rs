@@ -56,7 +56,9 @@ use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::robot::tasks::{Task, TaskId};
 use crate::signal::acquisition::AcquisitionConfig;
 use crate::signal::rest_check::check_at_rest;
-use crate::signal::sim::{SimControl, SimulatedSleeves, day_config, prefetched_sleeves};
+use crate::signal::sim::{
+    SimControl, SimulatedSleeves, SleevesConfig, day_config, prefetched_sleeves,
+};
 use crate::signal::{Arm, SignalSource};
 use crate::store::{
     Day, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent, RecalibrationReason,
@@ -188,6 +190,11 @@ const MAINS_HZ: f64 = 60.0;
 const TASK_SETUP_S: f64 = 120.0;
 /// Share of a task trial spent contracting (the rest is rest between attempts), for fatigue.
 const TRIAL_CONTRACTION_SHARE: f64 = 0.5;
+
+/// The `n`th noise seed of the stream that `base` names.
+fn seed_of(base: u64, n: u64) -> u64 {
+    base.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(n)
+}
 
 /// Runs the study (module docs), storing everything; `on` hears progress.
 pub fn run_study(
@@ -347,10 +354,15 @@ impl Study<'_> {
 
     fn next_seed(&mut self) -> u64 {
         self.seeds += 1;
-        self.cfg
-            .seed
-            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            .wrapping_add(self.seeds)
+        seed_of(self.cfg.seed, self.seeds)
+    }
+
+    /// Today's simulated sleeves where the day's wear has left them, with noise seed `seed`.
+    fn worn_sleeves(&self, date: NaiveDate, seed: u64) -> SleevesConfig {
+        let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
+        cfg.donning = self.wear.donning.clone();
+        cfg.seed = seed;
+        cfg
     }
 
     fn run_day(
@@ -652,9 +664,8 @@ impl Study<'_> {
     /// The simulated sleeves as worn now, with a fresh noise seed, the participant as tired as
     /// they are now.
     fn sleeves(&mut self, date: NaiveDate) -> Result<(Box<dyn SignalSource>, SimControl), String> {
-        let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
-        cfg.donning = self.wear.donning.clone();
-        cfg.seed = self.next_seed();
+        let seed = self.next_seed();
+        let mut cfg = self.worn_sleeves(date, seed);
         self.skill.tire(&mut cfg.participant);
         prefetched_sleeves(cfg).map_err(|e| e.to_string())
     }
@@ -666,13 +677,9 @@ impl Study<'_> {
     fn contact_check(&mut self, date: NaiveDate) -> Result<ContactCheck, StudyError> {
         let what = "contact check";
         self.contact_checks += 1;
-        let mut cfg = day_config(self.cfg.seed, date, MAINS_HZ);
-        cfg.donning = self.wear.donning.clone();
-        cfg.seed = (self.cfg.seed ^ 0x00c0_47ac_7c4e_c4ee)
-            .wrapping_mul(0x9e37_79b9_7f4a_7c15)
-            .wrapping_add(self.contact_checks);
-        let mut sleeves =
-            SimulatedSleeves::new(cfg).map_err(|e| self.step_err(what)(e.to_string()))?;
+        let seed = seed_of(self.cfg.seed ^ 0x00c0_47ac_7c4e_c4ee, self.contact_checks);
+        let mut sleeves = SimulatedSleeves::new(self.worn_sleeves(date, seed))
+            .map_err(|e| self.step_err(what)(e.to_string()))?;
         let check = check_at_rest(
             &mut sleeves,
             Some(MAINS_HZ),
@@ -681,8 +688,8 @@ impl Study<'_> {
             contacts::SPAN_S,
         )
         .map_err(|e| self.step_err(what)(e.to_string()))?;
-        let (read, record) = contacts::judge(&self.cfg.user, date, now_utc(), &check);
-        self.store.add_donning(&record)?;
+        let read = contacts::judge(&self.cfg.user, date, now_utc(), &check);
+        self.store.add_donning(&read.record)?;
         Ok(read)
     }
 
