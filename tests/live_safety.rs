@@ -17,7 +17,7 @@ use myoteleop::profile::template::ProfileTemplate;
 use myoteleop::robot::tasks::{Task, TaskId};
 use myoteleop::signal::acquisition::AcquisitionConfig;
 use myoteleop::signal::{SignalError, SignalSource, StreamInfo};
-use myoteleop::store::{Store, User};
+use myoteleop::store::{Store, TaskTrialRecord, User};
 
 /// Quiet two-sleeve frames for `ok_frames`, then a read that hangs (until released).
 struct StallingSource {
@@ -179,9 +179,9 @@ impl GestureClassifier for AlwaysFlexion {
     }
 }
 
-/// Commands a 3 s lockstep trial issues with a decoder that always says wrist flexion, on the
-/// simulated sleeves with or without faulty contacts (no donning check that day).
-fn commands_with_contacts(faults: bool) -> usize {
+/// A 3 s lockstep trial with a decoder that always says wrist flexion, on the simulated
+/// sleeves with or without faulty contacts (four on each arm; no donning check that day).
+fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
     let dir = tempfile::tempdir().unwrap();
     let (store, template) = demo_user(dir.path());
     let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
@@ -240,18 +240,29 @@ fn commands_with_contacts(faults: bool) -> usize {
         "a command before the first contact verdict: {:?}",
         trial.commands.first()
     );
-    trial.commands.len()
+    *trial
 }
 
 #[test]
-fn faulty_contacts_force_rest_whatever_the_decoder_says() {
+fn faulty_contacts_force_rest_whatever_the_decoder_says_and_the_trial_keeps_for_how_long() {
+    let good = trial_with_contacts(false);
     assert!(
-        commands_with_contacts(false) > 0,
+        !good.commands.is_empty(),
         "good contacts: the gesture drives"
     );
+    assert_eq!(good.contact_rest_s, Some([0.0, 0.0]), "nothing held");
+    let bad = trial_with_contacts(true);
     assert_eq!(
-        commands_with_contacts(true),
+        bad.commands.len(),
         0,
         "electrodes bad (no donning check): the arm rests"
     );
+    // Held from the first contact verdict (half a second of stream) to the end of the 3 s
+    // trial: 2.5 s, give or take the stride (40 ms) either side. The first half second is not
+    // counted: the contacts were not yet judged, not judged bad.
+    assert!((bad.time_s - 3.0).abs() < 0.05, "{}", bad.time_s);
+    let held = bad.contact_rest_s.expect("counted");
+    for (arm, s) in ["left", "right"].iter().zip(held) {
+        assert!((s - 2.5).abs() <= 0.081, "{arm} arm held {s} s");
+    }
 }

@@ -5,6 +5,8 @@
 
 #[path = "common/tui_fixtures.rs"]
 mod fixtures;
+#[path = "common/store_fixtures.rs"]
+mod store_fixtures;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -235,6 +237,39 @@ fn the_screen_draws_map_side_view_cameras_mapping_hands_commands_and_task() {
     let s = text(&draw(&a, 120, 40));
     assert!(
         s.contains("clinician stop") && s.contains("next mode"),
+        "{s}"
+    );
+}
+
+#[test]
+fn the_ended_trial_says_how_long_bad_contacts_held_an_arm_at_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    feed(&mut a, snapshot(SafetyState::Live));
+    let mut trial = store_fixtures::task_trial(
+        "P01",
+        chrono::NaiveDate::from_ymd_opt(2026, 12, 14).unwrap(),
+        "open-door",
+        myoteleop::autonomy::Condition::Teleop,
+    );
+    let ended = |a: &mut App, t: &myoteleop::store::TaskTrialRecord| {
+        a.update(AppEvent::Live(LiveUpdate::Ended(Box::new(t.clone()), 1)));
+        text(&draw(a, 120, 40))
+    };
+    let s = ended(&mut a, &trial);
+    assert!(
+        s.contains("COMPLETED") && s.contains("stored for today"),
+        "{s}"
+    );
+    assert!(
+        !s.contains("bad contacts"),
+        "nothing held, nothing said:\n{s}"
+    );
+    trial.contact_rest_s = Some([0.0, 12.4]);
+    let s = ended(&mut a, &trial);
+    assert!(
+        s.contains("held at rest for bad contacts: left 0.0 s, right 12.4 s"),
         "{s}"
     );
 }

@@ -92,6 +92,9 @@ struct TrialSummary<'a> {
     monitor_interventions: u32,
     monitor_stops: u32,
     commands: usize,
+    /// Seconds each arm (left, right) was held at Rest for electrodes bad since the donning
+    /// check.
+    contact_rest_s: Option<[f64; 2]>,
     ended_by: Option<&'a str>,
 }
 
@@ -192,13 +195,23 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
         monitor_interventions: r.assist.monitor_interventions,
         monitor_stops: r.assist.monitor_stops,
         commands: r.commands.len(),
+        contact_rest_s: r.contact_rest_s,
         ended_by: r.ended_by.as_deref(),
     };
+    let held: String = r
+        .contact_rest_s
+        .iter()
+        .flat_map(|h| ["left", "right"].into_iter().zip(*h))
+        .filter(|(_, s)| *s > 0.0)
+        .map(|(arm, s)| {
+            format!(", {arm} arm held at rest {s:.1} s (electrodes bad since the donning check)")
+        })
+        .collect();
     match a.format {
         OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&summary)?),
         OutputFormat::Table => println!(
             "{} ({}): {} in {:.1} s, {} mode switches ({} automatic, {:.1} s switching), {} collisions, \
-             collision monitor {} interventions ({} stops), {} commands{}",
+             collision monitor {} interventions ({} stops), {} commands{held}{}",
             r.task,
             r.autonomy,
             if r.completed {

@@ -297,6 +297,8 @@ struct Stride {
     decode_us: f64,
     /// Per arm, electrodes bad since the donning check (arms over the limit are forced to Rest).
     new_bad: [usize; 2],
+    /// Per arm, whether its decisions were forced to Rest for bad contacts.
+    contacts_bad: [bool; 2],
 }
 
 enum DecoderMsg {
@@ -334,6 +336,7 @@ fn spawn_decoder(
                             decisions,
                             decode_us: t0.elapsed().as_secs_f64() * 1e6,
                             new_bad: [contacts.new_bad(Arm::Left), contacts.new_bad(Arm::Right)],
+                            contacts_bad: Arm::BOTH.map(|a| contacts.contacts_bad(a)),
                         })
                     }
                     AcquisitionEvent::Quality(v) => {
@@ -468,6 +471,7 @@ fn run_inner(
         stability: p.user.stability,
         autonomy: p.setup.autonomy,
         assist: Default::default(),
+        contact_rest_s: None,
     };
     let monitor = MonitorConfig {
         push_creep_mps: task_id.pushes_with_base().then_some(PUSH_CREEP_MPS),
@@ -493,6 +497,9 @@ fn run_inner(
     let snapshot_period_ms = (p.setup.snapshot_hz > 0.0).then(|| 1000.0 / p.setup.snapshot_hz);
     let mut next_snapshot_ms = 0.0;
     let mut last: Option<Stride> = None;
+    // per arm, stream time its decisions were held at Rest for bad contacts
+    let stride_ms = spec.stride as f64 * 1000.0 / fs;
+    let mut contact_rest_ms = [0.0f64; 2];
     let mut last_decision_ms = 0.0;
     let mut now_ms = 0.0;
     let mut listening = true;
@@ -536,6 +543,11 @@ fn run_inner(
         if let Some(s) = &stride {
             outs.extend(p.controller.on_decision(now_ms, &s.decisions));
             last_decision_ms = now_ms;
+            for (held_ms, bad) in contact_rest_ms.iter_mut().zip(s.contacts_bad) {
+                if bad {
+                    *held_ms += stride_ms;
+                }
+            }
         }
         // the goal the user works towards: the plan's next reach (the pilot knows it)
         let goal = pilot.as_ref().and_then(|tp| tp.goal_pose(&p.robot));
@@ -714,6 +726,8 @@ fn run_inner(
     trial.switching_time_s = stats.switching_time_ms / 1000.0;
     trial.collisions = st.collisions;
     trial.assist = assist.stats();
+    // (strides are counted from the first window's end, so this is within the trial's time)
+    trial.contact_rest_s = Some(contact_rest_ms.map(|ms| (ms / 1000.0).min(trial.time_s)));
     trial.ended_by = ended_by;
     // stored before the threads are joined: a hung device must not lose the trial
     let stored = p.setup.store.add_task_trial(&trial);

@@ -175,6 +175,8 @@ pub const HEADERS: [&[&str]; 11] = [
         "switching_time_s",
         "collisions",
         "monitor_interventions",
+        "contact_rest_left_s",
+        "contact_rest_right_s",
         "ended_by",
     ],
     &[

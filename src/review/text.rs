@@ -262,14 +262,21 @@ pub fn trials(r: &Review) -> TextTable {
                 t.seq.to_string(),
                 t.task.clone(),
                 t.condition.to_string(),
-                if t.completed {
-                    "yes".into()
-                } else {
-                    format!("no ({})", t.ended_by.as_deref().unwrap_or("ended"))
-                },
+                if t.completed { "yes" } else { "no" }.into(),
                 format!("{:.1}", t.time_s),
                 t.mode_switches.to_string(),
                 t.collisions.to_string(),
+                format!(
+                    "{} / {}",
+                    dash(t.contact_rest_left_s, 1),
+                    dash(t.contact_rest_right_s, 1)
+                ),
+                // last: the reason can be long, and the figures stay in view before it
+                match (&t.ended_by, t.completed) {
+                    (Some(e), _) => e.clone(),
+                    (None, false) => "ended".into(),
+                    (None, true) => String::new(),
+                },
             ]
         })
         .collect();
@@ -284,6 +291,8 @@ pub fn trials(r: &Review) -> TextTable {
             "time s",
             "switches",
             "collisions",
+            "held at rest L / R s",
+            "ended by",
         ],
         rows,
     )
@@ -476,10 +485,16 @@ mod tests {
             "517 ± 62",
             "-221",
             "87.5  excellent",
-            "no (time limit)",
+            "held at rest L / R s",
+            "ended by",
+            "0.0 / 12.4",
         ] {
             assert!(text.contains(want), "{want} missing:\n{text}");
         }
+        // an unfinished trial: its figures, then why it ended, last
+        let stopped = text.lines().find(|l| l.contains("0.0 / 12.4")).unwrap();
+        assert!(stopped.trim_end().ends_with("time limit"), "{stopped}");
+        assert!(stopped.contains(" no "), "{stopped}");
         // day 2 has no right model
         let day2 = text
             .lines()

@@ -307,15 +307,7 @@ mod tests {
                 }
                 db.flush().unwrap();
             }
-            let s = Store::open(&path).unwrap();
-            assert_eq!(stored_version(&s.inner.db, &path).unwrap(), SCHEMA_VERSION);
-            assert!(
-                s.inner
-                    .db
-                    .tree_names()
-                    .iter()
-                    .any(|n| n == b"questionnaires")
-            );
+            let s = open_at_current_version(&path, b"questionnaires");
             let next = s.next_id(meta_key::NEXT_SESSION_ID).unwrap();
             assert_eq!(
                 next,
@@ -327,6 +319,14 @@ mod tests {
 
     /// A user and a task trial as v2 encodes them, and as v1 did: v2 appended fields, so the
     /// v1 bytes are the v2 bytes without their tail (1 byte for the user, 4 for the trial).
+    /// Opens `path` (migrating it) and checks it is now the current version with `tree`.
+    fn open_at_current_version(path: &std::path::Path, tree: &[u8]) -> Store {
+        let s = Store::open(path).unwrap();
+        assert_eq!(stored_version(&s.inner.db, path).unwrap(), SCHEMA_VERSION);
+        assert!(s.inner.db.tree_names().iter().any(|n| n == tree));
+        s
+    }
+
     fn v1_and_v2_records() -> (
         crate::store::User,
         crate::store::TaskTrialRecord,
@@ -356,65 +356,82 @@ mod tests {
             stability: user.stability,
             autonomy: crate::autonomy::Condition::Teleop,
             assist: Default::default(),
+            contact_rest_s: None,
         };
         let u2 = postcard::to_stdvec(&user).unwrap();
         let t2 = postcard::to_stdvec(&trial).unwrap();
         let u1 = u2[..u2.len() - 1].to_vec();
-        let t1 = t2[..t2.len() - 4].to_vec();
+        // v1 had neither `autonomy` and `assist` (four zero bytes) nor v4's `contact_rest_s`
+        // (`None`, one zero byte)
+        let t1 = t2[..t2.len() - 5].to_vec();
         (user, trial, u1, t1)
     }
 
     #[test]
-    fn a_v1_database_is_migrated_to_v2_keeping_its_data_and_rerunning_is_harmless() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("v1");
+    fn a_v1_database_is_migrated_keeping_its_data_and_rerunning_is_harmless() {
         let (user, trial, u1, t1) = v1_and_v2_records();
-        {
-            // a v1 database as v1 wrote it: its trees, counters, version 1, a user, a trial
-            let db = sled::open(&path).unwrap();
-            (schema::MIGRATIONS[0].apply)(&db).unwrap();
-            let meta = db.open_tree(tree::META).unwrap();
-            meta.insert(meta_key::SCHEMA_VERSION, &1u32.to_be_bytes())
-                .unwrap();
-            meta.insert(meta_key::NEXT_SESSION_ID, &9u64.to_be_bytes())
-                .unwrap();
-            db.open_tree(tree::USERS)
-                .unwrap()
-                .insert("p01", u1)
-                .unwrap();
-            db.open_tree(tree::TASK_TRIALS)
-                .unwrap()
-                .insert("p01\0trial", t1)
-                .unwrap();
-            assert!(!db.tree_names().iter().any(|n| n == b"demonstrations"));
-            db.flush().unwrap();
+        // crashed: the v1 → v2 migration had run once before a crash kept its version from
+        // being recorded, so opening runs it again on records it already migrated
+        for crashed in [false, true] {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("v1");
+            {
+                // a v1 database as v1 wrote it: its trees, counters, version 1, a user, a trial
+                let db = sled::open(&path).unwrap();
+                (schema::MIGRATIONS[0].apply)(&db).unwrap();
+                let meta = db.open_tree(tree::META).unwrap();
+                meta.insert(meta_key::SCHEMA_VERSION, &1u32.to_be_bytes())
+                    .unwrap();
+                meta.insert(meta_key::NEXT_SESSION_ID, &9u64.to_be_bytes())
+                    .unwrap();
+                db.open_tree(tree::USERS)
+                    .unwrap()
+                    .insert("p01", u1.clone())
+                    .unwrap();
+                db.open_tree(tree::TASK_TRIALS)
+                    .unwrap()
+                    .insert("p01\0trial", t1.clone())
+                    .unwrap();
+                assert!(!db.tree_names().iter().any(|n| n == b"demonstrations"));
+                if crashed {
+                    (schema::MIGRATIONS[1].apply)(&db).unwrap();
+                }
+                db.flush().unwrap();
+            }
+            let s = open_at_current_version(&path, b"demonstrations");
+            assert!(s.inner.meta.get(b"tree/demonstrations").unwrap().is_some());
+            assert_eq!(s.next_id(meta_key::NEXT_SESSION_ID).unwrap(), 9);
+            // every byte belongs to the current record: nothing appended twice
+            fn exact<T: serde::de::DeserializeOwned>(v: &[u8]) -> T {
+                let (t, rest) = postcard::take_from_bytes::<T>(v).unwrap();
+                assert!(rest.is_empty(), "{} bytes left over", rest.len());
+                t
+            }
+            let read_back = |s: &Store| {
+                let u = s.inner.users.get("p01").unwrap().unwrap();
+                let t = s.inner.task_trials.get("p01\0trial").unwrap().unwrap();
+                (
+                    exact::<crate::store::User>(&u),
+                    exact::<crate::store::TaskTrialRecord>(&t),
+                )
+            };
+            // the old records read with the defaults every v1 record had, and no contact time
+            assert_eq!(
+                read_back(&s),
+                (user.clone(), trial.clone()),
+                "crashed {crashed}"
+            );
+            assert_eq!(trial.contact_rest_s, None);
+            // re-running the last migration (a crash before v4 was recorded) keeps records
+            let last = schema::MIGRATIONS.last().unwrap();
+            assert_eq!(last.from, 3);
+            (last.apply)(&s.inner.db).unwrap();
+            assert_eq!(
+                read_back(&s),
+                (user.clone(), trial.clone()),
+                "crashed {crashed}"
+            );
         }
-        let s = Store::open(&path).unwrap();
-        assert_eq!(stored_version(&s.inner.db, &path).unwrap(), SCHEMA_VERSION);
-        assert!(
-            s.inner
-                .db
-                .tree_names()
-                .iter()
-                .any(|n| n == b"demonstrations")
-        );
-        assert!(s.inner.meta.get(b"tree/demonstrations").unwrap().is_some());
-        assert_eq!(s.next_id(meta_key::NEXT_SESSION_ID).unwrap(), 9);
-        let read_back = |s: &Store| {
-            let u = s.inner.users.get("p01").unwrap().unwrap();
-            let t = s.inner.task_trials.get("p01\0trial").unwrap().unwrap();
-            (
-                postcard::from_bytes::<crate::store::User>(&u).unwrap(),
-                postcard::from_bytes::<crate::store::TaskTrialRecord>(&t).unwrap(),
-            )
-        };
-        // the old records read as v2 with the defaults every v1 record had
-        assert_eq!(read_back(&s), (user.clone(), trial.clone()));
-        s.inner.demonstrations.insert("k", "v").unwrap();
-        // re-running the migration (a crash before the version was recorded) keeps records
-        (schema::MIGRATIONS[1].apply)(&s.inner.db).unwrap();
-        assert_eq!(s.inner.demonstrations.len(), 1);
-        assert_eq!(read_back(&s), (user, trial));
     }
 
     #[test]

@@ -151,6 +151,7 @@ mod tests {
             stability: user.stability,
             autonomy: Condition::Align,
             assist: Default::default(),
+            contact_rest_s: None,
         };
         assert_eq!(store.add_task_trial(&trial).unwrap(), 1);
         assert_eq!(store.add_task_trial(&trial).unwrap(), 2);

@@ -1,7 +1,7 @@
 //! The keyspace: which sled trees exist, how their keys are built, how values are encoded, and
 //! how a database is brought to the current schema version.
 //!
-//! # Trees (schema v2)
+//! # Trees (schema v4)
 //!
 //! `\0` is a literal zero byte; `BE` is big-endian (so byte order = numeric order); `date` is
 //! `YYYY-MM-DD` (ten ASCII bytes, years 0000–9999, so byte order = date order). User ids are
@@ -24,7 +24,7 @@
 //! | `vocab_decisions` | user `\0` date `\0` seq u32 BE | postcard `VocabDecision` (arm, candidates, cosine-similarity matrix, average heatmaps, automatic and chosen sets, override reason, source sessions) |
 //! | `models` | user `\0` arm (`left`/`right`) `\0` ModelId u64 BE | u32 BE n, postcard `ModelRecord` (n bytes: classes, normalisation, scope, day, metrics), then the safetensors weights |
 //! | `motion_tests` | user `\0` date `\0` seq u32 BE | postcard `MotionTestRecord` (per arm and gesture: selection / completion time, completed, real-time accuracy; totals; classifier, stability parameters, timeout) |
-//! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop) |
+//! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop, autonomy and its interventions, *(v4)* each arm's time held at rest by the contact gate) |
 //! | `demonstrations` *(v2)* | user `\0` task `\0` index u32 BE | postcard `Demonstration` (paper 000: end-effector and goal poses over time, the user's mode class) |
 //! | `questionnaires` | user `\0` date `\0` seq u32 BE | postcard `QuestionnaireRecord` (SUS / NASA-TLX after a task trial) |
 //!
@@ -60,6 +60,7 @@
 //! | 0 | 1 | create the v1 trees and id counters |
 //! | 1 | 2 | create `demonstrations` (and its `meta` description); users gain `auto_mode_switching` (false), task trials `autonomy` (teleop) and `assist` (zero counts) |
 //! | 2 | 3 | Motion Test results gain `resting_arm_decisions` (0: not counted); rewritten in one transaction with the marker `meta/migrated/v3/motion_tests` |
+//! | 3 | 4 | task trials gain `contact_rest_s` (`None`: not counted) |
 
 use std::path::Path;
 
@@ -72,7 +73,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Tree names.
 pub mod tree {
@@ -403,6 +404,11 @@ pub const MIGRATIONS: &[Migration] = &[
         from: 2,
         what: "Motion Test results count the resting arm's decisions",
         apply: super::motion_tests::migrate_motion_tests_v2_to_v3,
+    },
+    Migration {
+        from: 3,
+        what: "task trials keep how long the contact gate held each arm at rest",
+        apply: super::task_trials::migrate_task_trials_v3_to_v4,
     },
 ];
 

@@ -67,6 +67,11 @@ pub struct TaskTrialRecord {
     pub autonomy: Condition,
     /// What the assistance did (collision monitor interventions).
     pub assist: AssistStats,
+    /// Seconds each arm (left, right) had its decisions forced to Rest by the live contact
+    /// gate: more electrodes bad than at the day's donning check. A trial slowed by lifted
+    /// contacts looks like a slow participant unless this is kept. `None`: stored before
+    /// schema v4, which did not count it.
+    pub contact_rest_s: Option<[f64; 2]>,
 }
 
 impl Store {
@@ -84,6 +89,16 @@ impl Store {
                     t.task
                 )));
             }
+        }
+        if let Some(held) = t.contact_rest_s
+            && let Some(v) = held
+                .iter()
+                .find(|v| !(v.is_finite() && (0.0..=t.time_s).contains(*v)))
+        {
+            return Err(StoreError::Invalid(format!(
+                "task trial {}: contact_rest_s = {v} must be between 0 and the trial's time_s ({})",
+                t.task, t.time_s
+            )));
         }
         if t.completed && t.ended_by.is_some() {
             return Err(StoreError::Invalid(format!(
@@ -113,8 +128,45 @@ impl Store {
 /// Schema v1 → v2: task trials gained `autonomy` and `assist` at their end. A v1 record is a
 /// v2 record without those bytes, so appending the encoding of (teleop, no interventions) —
 /// what every v1 trial ran with — migrates it. Idempotent: a record that already decodes as
-/// v2 is left alone.
+/// v2 (= v3) is left alone.
 pub(super) fn migrate_task_trials_v1_to_v2(tree: &sled::Tree) -> sled::Result<()> {
     // (teleop = variant 0, three zero counters): four zero varints
-    super::schema::append_fields::<TaskTrialRecord>(tree, &[0, 0, 0, 0])
+    super::schema::append_fields::<v3::TaskTrialRecord>(tree, &[0, 0, 0, 0])
+}
+
+/// Schema v3 → v4: task trials gained `contact_rest_s` at their end; v3 did not count it, so
+/// it is `None` (one zero byte). Idempotent: a record that already decodes as v4 is left alone.
+pub(super) fn migrate_task_trials_v3_to_v4(db: &sled::Db) -> sled::Result<()> {
+    let tree = db.open_tree(super::schema::tree::TASK_TRIALS)?;
+    super::schema::append_fields::<TaskTrialRecord>(&tree, &[0])
+}
+
+/// Task trials as schemas v2 and v3 wrote them (the v1 → v2 migration's target), frozen so
+/// that later fields do not change what that migration recognises as done.
+mod v3 {
+    use super::*;
+
+    #[derive(Deserialize)]
+    #[allow(dead_code)] // only decoded, to recognise the layout
+    pub struct TaskTrialRecord {
+        user: String,
+        date: NaiveDate,
+        at_utc: String,
+        task: String,
+        pilot: Pilot,
+        completed: bool,
+        time_s: f64,
+        time_limit_s: f64,
+        mode_switches: u32,
+        switching_time_s: f64,
+        collisions: u32,
+        ended_by: Option<String>,
+        commands: Vec<CommandSlot>,
+        mode_changes: Vec<ModeChangeLog>,
+        stops: Vec<StopLog>,
+        classifier: BTreeMap<Arm, String>,
+        stability: StabilityParams,
+        autonomy: Condition,
+        assist: AssistStats,
+    }
 }

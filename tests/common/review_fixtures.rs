@@ -79,6 +79,7 @@ fn trial(user: &User, day: u32, task: &str, c: Condition, time_s: f64) -> TaskTr
         stability: user.stability,
         autonomy: c,
         assist: Default::default(),
+        contact_rest_s: Some([0.0, 0.0]),
     }
 }
 

@@ -140,6 +140,7 @@ pub fn task_trial(
         stability: Default::default(),
         autonomy,
         assist: Default::default(),
+        contact_rest_s: Some([0.0, 0.0]),
     }
 }
 

@@ -27,6 +27,10 @@ pub struct TrialRow {
     pub switching_time_s: f64,
     pub collisions: u32,
     pub monitor_interventions: u32,
+    /// Seconds the live contact gate held each arm's decisions at Rest (electrodes bad since
+    /// the day's donning check); `None` for trials stored before it was counted.
+    pub contact_rest_left_s: Option<f64>,
+    pub contact_rest_right_s: Option<f64>,
     pub ended_by: Option<String>,
 }
 
@@ -96,6 +100,8 @@ pub(super) fn trial_rows(cal: &Calendar, trials: &[TaskTrialRecord]) -> Vec<Tria
                 switching_time_s: t.switching_time_s,
                 collisions: t.collisions,
                 monitor_interventions: t.assist.monitor_interventions,
+                contact_rest_left_s: t.contact_rest_s.map(|h| h[0]),
+                contact_rest_right_s: t.contact_rest_s.map(|h| h[1]),
                 ended_by: t.ended_by.clone(),
             }
         })

@@ -85,6 +85,7 @@ fn trial(d: u32, task: &str, c: Condition, completed: bool, time_s: f64) -> Task
             monitor_interventions: 2,
             ..AssistStats::default()
         },
+        contact_rest_s: Some([0.0, if completed { 0.0 } else { 12.4 }]),
     }
 }
 
@@ -373,6 +374,9 @@ fn trials_are_numbered_within_their_day() {
     assert_eq!(d3, vec![(3, 1, true), (3, 2, false), (3, 3, true)]);
     assert_eq!(r.trials[3].ended_by.as_deref(), Some("time limit"));
     assert_eq!(r.trials[0].monitor_interventions, 2);
+    // the contact gate's hold, per arm, as the trial kept it
+    assert_eq!(r.trials[3].contact_rest_left_s, Some(0.0));
+    assert_eq!(r.trials[3].contact_rest_right_s, Some(12.4));
     assert_eq!(r.trials.last().unwrap().day, 5);
 }
 

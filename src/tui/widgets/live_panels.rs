@@ -336,6 +336,17 @@ pub fn result_lines(r: &TaskTrialRecord) -> Vec<Line<'static>> {
             r.assist.reach_interventions
         )),
     ];
+    if let Some([l, rt]) = r.contact_rest_s
+        && (l > 0.0 || rt > 0.0)
+    {
+        // the participant was not slow: the contacts stopped the arm
+        lines.push(Line::styled(
+            format!(
+                "held at rest for bad contacts: left {l:.1} s, right {rt:.1} s (check the sleeves)"
+            ),
+            theme::warn(),
+        ));
+    }
     if let Some(e) = &r.ended_by {
         lines.push(Line::styled(format!("ended: {e}"), theme::dim()));
     }
