@@ -853,6 +853,13 @@ impl TaskPilot {
         else {
             return;
         };
+        self.insert_before_current(steps);
+        self.redrives += 1;
+        self.align = AlignUse::None;
+    }
+
+    /// Puts `steps` into the plan before the current subgoal (room runs after it move on).
+    fn insert_before_current(&mut self, steps: Vec<Subgoal>) {
         let (at, n) = (self.done, steps.len());
         self.plan.splice(at..at, steps);
         for r in &mut self.room_runs {
@@ -861,9 +868,7 @@ impl TaskPilot {
                 r.last += n;
             }
         }
-        self.redrives += 1;
         self.settled_since_s = None;
-        self.align = AlignUse::None;
     }
 
     /// The object the done part of the plan has the robot holding now: grasped, not yet
@@ -1026,27 +1031,52 @@ impl TaskPilot {
         }
     }
 
-    /// A waypoint (a drive that only sets up a straight approach, not a precise one) the
-    /// collision monitor has stopped the base short of [`WAYPOINT_STOPS`] times: the user goes
-    /// on to the next subgoal without it, as a person does who sees the robot will not get
-    /// there — a fresh plan after a lost object can put one inside the monitor's stop zone of
-    /// the table, where a replayed cup trial backed into it and was stopped for 400 s.
+    /// A drive the collision monitor has stopped the base short of [`WAYPOINT_STOPS`] times.
+    /// A waypoint (a drive that only sets up an approach): the user goes on to the next
+    /// subgoal without it, as a person does who sees the robot will not get there — a fresh
+    /// plan after a lost object can put one inside the monitor's stop zone of the table, where
+    /// a replayed cup trial backed into it and was stopped for 400 s. A precise drive (a reach
+    /// is planned from it) cannot be left out; the pose is clear, the approach was not: the
+    /// user backs off to [`REDRIVE_BACK_M`] behind the pose and comes at it straight along its
+    /// heading, as the reach's re-drive does (at most [`MAX_REDRIVES`] a trial, with those).
+    /// A twelve-day run's Align + Room kitchen trial (seed 7, day 11) reversed at the counter
+    /// diagonally towards a pose 10 cm to its side, was stopped 9 cm short, drove forward
+    /// again and back for 266 s.
     fn skip_blocked_waypoint(&mut self, monitor_stop: bool) {
         let onset = monitor_stop && !self.was_stopped;
         self.was_stopped = monitor_stop;
-        let Some(Subgoal::DriveTo(b)) = self.plan.get(self.done) else {
+        let Some(&Subgoal::DriveTo(b)) = self.plan.get(self.done) else {
             return;
         };
-        if b.is_precise() || !onset {
+        if !onset {
             return;
         }
         self.monitor_stops += 1;
-        if self.monitor_stops >= WAYPOINT_STOPS {
+        if self.monitor_stops < WAYPOINT_STOPS {
+            return;
+        }
+        if !b.is_precise() {
             tracing::debug!(
                 at = self.done,
                 "the monitor keeps the base from a waypoint: going on without it"
             );
             self.next_subgoal();
+        } else if self.redrives < MAX_REDRIVES {
+            tracing::debug!(
+                at = self.done,
+                "the monitor keeps the base from a precise pose: backing off to come at it straight"
+            );
+            let (s, c) = b.heading_rad.sin_cos();
+            let back = BaseTarget {
+                x_m: b.x_m - REDRIVE_BACK_M * c,
+                y_m: b.y_m - REDRIVE_BACK_M * s,
+                heading_rad: b.heading_rad,
+                tol_m: pilot_tolerance(Dof::BaseLinear),
+                tol_rad: pilot_tolerance(Dof::BaseAngular),
+            };
+            self.insert_before_current(vec![Subgoal::DriveTo(back)]);
+            self.redrives += 1;
+            self.monitor_stops = 0;
         }
     }
 
@@ -1665,7 +1695,7 @@ mod tests {
     }
 
     #[test]
-    fn a_waypoint_the_monitor_keeps_the_base_from_is_left_out_after_three_stops() {
+    fn a_waypoint_the_monitor_keeps_the_base_from_is_left_out_and_a_pose_approached_straight() {
         let task = Task::new(TaskId::DrinkFromCup, 1);
         let sim = task.start().expect("robot");
         let (mut tp, _) = cup_pilot(&task, &sim);
@@ -1689,11 +1719,41 @@ mod tests {
         }
         tp.skip_blocked_waypoint(true);
         assert_eq!(tp.progress().0, waypoint + 1);
-        // a precise drive is never left out: a reach is computed from it
+        // a precise drive is never left out (a reach is computed from it): after three stops
+        // the user backs off 30 cm behind the pose, along its heading, to come at it straight
+        let Subgoal::DriveTo(pose) = tp.plan[waypoint + 1] else {
+            panic!("a drive")
+        };
+        let len = tp.plan.len();
+        for redrive in 0..MAX_REDRIVES as usize {
+            for held in [false, true].repeat(WAYPOINT_STOPS as usize) {
+                tp.skip_blocked_waypoint(held);
+            }
+            // the back-offs before stay in the plan, done
+            let at = waypoint + 1 + redrive;
+            assert_eq!(tp.progress().0, at, "redrive {redrive}");
+            assert_eq!(tp.plan.len(), len + redrive + 1);
+            assert_eq!(tp.plan[at + 1], Subgoal::DriveTo(pose), "the pose is next");
+            let Subgoal::DriveTo(back) = tp.plan[at] else {
+                panic!("a drive")
+            };
+            assert!(!back.is_precise());
+            assert_eq!(back.heading_rad, pose.heading_rad);
+            let (dx, dy) = (pose.x_m - back.x_m, pose.y_m - back.y_m);
+            assert!((dx.hypot(dy) - 0.3).abs() < 1e-9, "{dx} {dy}");
+            assert!(
+                (dy.atan2(dx) - pose.heading_rad).abs() < 1e-9,
+                "behind, along the heading"
+            );
+            // the back-off reached, the precise drive is next again
+            tp.next_subgoal();
+        }
+        // at most MAX_REDRIVES a trial: then the user keeps trying
+        let len = tp.plan.len();
         for held in [true, false].repeat(2 * WAYPOINT_STOPS as usize) {
             tp.skip_blocked_waypoint(held);
         }
-        assert_eq!(tp.progress().0, waypoint + 1);
+        assert_eq!(tp.plan.len(), len);
     }
 
     #[test]
