@@ -473,3 +473,40 @@ fn donning_checks_are_recorded_per_user_and_day_with_their_override_reason() {
     );
     assert!(store.donnings("nobody", None).is_err());
 }
+
+#[test]
+fn a_task_trial_with_impossible_times_is_refused_naming_the_field_and_nothing_is_stored() {
+    let (_d, _path, s) = temp_store();
+    s.create_user(&user("P01")).unwrap();
+    let day = date(2026, 12, 20);
+    let good = task_trial(
+        "P01",
+        day,
+        "open-door",
+        myoteleop::autonomy::Condition::Teleop,
+    );
+    let mut cases = Vec::new();
+    for held in [f64::NAN, -1.0, good.time_s + 1.0] {
+        let mut t = good.clone();
+        t.contact_rest_s = Some([0.0, held]);
+        cases.push((t, "contact_rest_s"));
+    }
+    let mut t = good.clone();
+    t.time_s = f64::INFINITY;
+    cases.push((t, "time_s"));
+    for (t, field) in cases {
+        let e = s.add_task_trial(&t).unwrap_err();
+        assert!(matches!(e, StoreError::Invalid(_)), "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("task trial open-door") && msg.contains(field),
+            "{msg}"
+        );
+    }
+    assert!(s.task_trials("P01", None).unwrap().is_empty());
+    // a hold of the whole trial is possible (an arm whose contacts were bad throughout)
+    let mut t = good.clone();
+    t.contact_rest_s = Some([good.time_s, 0.0]);
+    assert_eq!(s.add_task_trial(&t).unwrap(), 1);
+    assert_eq!(s.task_trials("P01", None).unwrap(), vec![t]);
+}
