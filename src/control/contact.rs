@@ -60,15 +60,16 @@ impl ContactGate {
         self.new_bad[arm.index()]
     }
 
-    /// Whether `arm` has more electrodes bad than at the check (judged contacts gone bad, as
-    /// against not yet judged): the time a trial spends so is kept with it.
-    pub fn contacts_bad(&self, arm: Arm) -> bool {
-        self.new_bad(arm) > MAX_NEW_BAD_PER_ARM
+    /// Whether `new_bad` electrodes bad since the check are too many for an arm (judged
+    /// contacts gone bad, as against not yet judged): the time a trial spends so is kept with
+    /// it, and the live screen says so.
+    pub fn over_limit(new_bad: usize) -> bool {
+        new_bad > MAX_NEW_BAD_PER_ARM
     }
 
     /// Whether `arm`'s decisions must be Rest.
     pub fn doubtful(&self, arm: Arm) -> bool {
-        !self.judged || self.contacts_bad(arm)
+        !self.judged || Self::over_limit(self.new_bad(arm))
     }
 }
 

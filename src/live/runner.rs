@@ -297,8 +297,6 @@ struct Stride {
     decode_us: f64,
     /// Per arm, electrodes bad since the donning check (arms over the limit are forced to Rest).
     new_bad: [usize; 2],
-    /// Per arm, whether its decisions were forced to Rest for bad contacts.
-    contacts_bad: [bool; 2],
 }
 
 enum DecoderMsg {
@@ -336,7 +334,6 @@ fn spawn_decoder(
                             decisions,
                             decode_us: t0.elapsed().as_secs_f64() * 1e6,
                             new_bad: [contacts.new_bad(Arm::Left), contacts.new_bad(Arm::Right)],
-                            contacts_bad: Arm::BOTH.map(|a| contacts.contacts_bad(a)),
                         })
                     }
                     AcquisitionEvent::Quality(v) => {
@@ -543,8 +540,8 @@ fn run_inner(
         if let Some(s) = &stride {
             outs.extend(p.controller.on_decision(now_ms, &s.decisions));
             last_decision_ms = now_ms;
-            for (held_ms, bad) in contact_rest_ms.iter_mut().zip(s.contacts_bad) {
-                if bad {
+            for (held_ms, &bad) in contact_rest_ms.iter_mut().zip(&s.new_bad) {
+                if ContactGate::over_limit(bad) {
                     *held_ms += stride_ms;
                 }
             }

@@ -47,6 +47,16 @@ pub struct Contacts {
     faulty_at_calibration: Vec<bool>,
 }
 
+impl ContactCheck {
+    /// Whether electrode `c` (of 256) was anything but ok in this check (missing counts).
+    fn faulty(&self, c: usize) -> bool {
+        self.record
+            .verdicts
+            .get(c)
+            .is_none_or(|v| *v != ContactVerdict::Ok)
+    }
+}
+
 impl Contacts {
     /// The arms' models are (re)calibrated at the contacts of `check`.
     pub fn calibrated(&mut self, arms: &[Arm], check: &ContactCheck) {
@@ -55,11 +65,7 @@ impl Contacts {
         for arm in arms {
             self.at_calibration_uv[arm.index()] = check.rest_rms_uv[arm.index()];
             for c in arm.channels() {
-                self.faulty_at_calibration[c] = check
-                    .record
-                    .verdicts
-                    .get(c)
-                    .is_none_or(|v| *v != ContactVerdict::Ok);
+                self.faulty_at_calibration[c] = check.faulty(c);
             }
         }
     }
@@ -69,12 +75,7 @@ impl Contacts {
         Arm::BOTH.map(|arm| {
             arm.channels()
                 .filter(|&c| {
-                    let faulty = now
-                        .record
-                        .verdicts
-                        .get(c)
-                        .is_none_or(|v| *v != ContactVerdict::Ok);
-                    faulty && !self.faulty_at_calibration.get(c).copied().unwrap_or(false)
+                    now.faulty(c) && !self.faulty_at_calibration.get(c).copied().unwrap_or(false)
                 })
                 .count()
         })

@@ -326,19 +326,24 @@ fn redrive(
     }
     let arm_to = arm_squared_m.clamp(lo + REDRIVE_MARGIN_M, hi - REDRIVE_MARGIN_M);
     let b = kinematics::base_for_point(heading_rad, arm_to, yaw, pitch, roll, p_g, target);
+    Some(vec![
+        retract(),
+        Subgoal::DriveTo(backed_off(b.x_m, b.y_m, heading_rad)),
+        Subgoal::DriveTo(BaseTarget::precise(b)),
+    ])
+}
+
+/// The waypoint [`REDRIVE_BACK_M`] behind a pose along its heading, from which the base comes
+/// at the pose straight.
+fn backed_off(x_m: f64, y_m: f64, heading_rad: f64) -> BaseTarget {
     let (s, c) = heading_rad.sin_cos();
-    let back = BaseTarget {
-        x_m: b.x_m - REDRIVE_BACK_M * c,
-        y_m: b.y_m - REDRIVE_BACK_M * s,
+    BaseTarget {
+        x_m: x_m - REDRIVE_BACK_M * c,
+        y_m: y_m - REDRIVE_BACK_M * s,
         heading_rad,
         tol_m: pilot_tolerance(Dof::BaseLinear),
         tol_rad: pilot_tolerance(Dof::BaseAngular),
-    };
-    Some(vec![
-        retract(),
-        Subgoal::DriveTo(back),
-        Subgoal::DriveTo(BaseTarget::precise(b)),
-    ])
+    }
 }
 
 /// Spare arm travel (m) a held object's reach is re-aimed for: within this of either end of the
@@ -1042,7 +1047,7 @@ impl TaskPilot {
     /// A twelve-day run's Align + Room kitchen trial (seed 7, day 11) reversed at the counter
     /// diagonally towards a pose 10 cm to its side, was stopped 9 cm short, drove forward
     /// again and back for 266 s.
-    fn skip_blocked_waypoint(&mut self, monitor_stop: bool) {
+    fn on_blocked_drive(&mut self, monitor_stop: bool) {
         let onset = monitor_stop && !self.was_stopped;
         self.was_stopped = monitor_stop;
         let Some(&Subgoal::DriveTo(b)) = self.plan.get(self.done) else {
@@ -1066,14 +1071,7 @@ impl TaskPilot {
                 at = self.done,
                 "the monitor keeps the base from a precise pose: backing off to come at it straight"
             );
-            let (s, c) = b.heading_rad.sin_cos();
-            let back = BaseTarget {
-                x_m: b.x_m - REDRIVE_BACK_M * c,
-                y_m: b.y_m - REDRIVE_BACK_M * s,
-                heading_rad: b.heading_rad,
-                tol_m: pilot_tolerance(Dof::BaseLinear),
-                tol_rad: pilot_tolerance(Dof::BaseAngular),
-            };
+            let back = backed_off(b.x_m, b.y_m, b.heading_rad);
             self.insert_before_current(vec![Subgoal::DriveTo(back)]);
             self.redrives += 1;
             self.monitor_stops = 0;
@@ -1195,7 +1193,7 @@ impl TaskPilot {
             self.start_over_if_unfinished(now_s, sim);
             self.retarget_held_reach(sim);
             self.redrive_if_out_of_reach(sim, monitor_stop);
-            self.skip_blocked_waypoint(monitor_stop);
+            self.on_blocked_drive(monitor_stop);
         }
         let goals = match self.plan.get(self.done) {
             Some(_) if waiting => Vec::new(),
@@ -1713,11 +1711,11 @@ mod tests {
         // a held base counts once per stop, however long the stop lasts
         for stop in 1..WAYPOINT_STOPS {
             for held in [true, true, true, false] {
-                tp.skip_blocked_waypoint(held);
+                tp.on_blocked_drive(held);
             }
             assert_eq!(tp.progress().0, waypoint, "stop {stop}");
         }
-        tp.skip_blocked_waypoint(true);
+        tp.on_blocked_drive(true);
         assert_eq!(tp.progress().0, waypoint + 1);
         // a precise drive is never left out (a reach is computed from it): after three stops
         // the user backs off 30 cm behind the pose, along its heading, to come at it straight
@@ -1727,7 +1725,7 @@ mod tests {
         let len = tp.plan.len();
         for redrive in 0..MAX_REDRIVES as usize {
             for held in [false, true].repeat(WAYPOINT_STOPS as usize) {
-                tp.skip_blocked_waypoint(held);
+                tp.on_blocked_drive(held);
             }
             // the back-offs before stay in the plan, done
             let at = waypoint + 1 + redrive;
@@ -1751,7 +1749,7 @@ mod tests {
         // at most MAX_REDRIVES a trial: then the user keeps trying
         let len = tp.plan.len();
         for held in [true, false].repeat(2 * WAYPOINT_STOPS as usize) {
-            tp.skip_blocked_waypoint(held);
+            tp.on_blocked_drive(held);
         }
         assert_eq!(tp.plan.len(), len);
     }

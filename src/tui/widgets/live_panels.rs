@@ -114,7 +114,7 @@ pub fn hand_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
             )),
         ]));
         let new_bad = snap.contact_new_bad[a.arm.index()];
-        if new_bad > crate::control::contact::MAX_NEW_BAD_PER_ARM {
+        if crate::control::ContactGate::over_limit(new_bad) {
             lines.push(Line::styled(
                 format!("      {new_bad} electrodes bad since the donning check: rest enforced"),
                 theme::bad(),
