@@ -1,6 +1,7 @@
 //! Safety of a live session, through the public API: when the stream stalls (a lost device, a
 //! hung driver), no decision arrives and the watchdog stops the robot; the clinician's stop halts
-//! it at once; whatever ends the trial, it is stored with its stops.
+//! it at once; whatever ends the trial, it is stored with its stops. Electrodes that went bad
+//! hold their arm at Rest, in live control and in the Motion Test that checks it.
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
@@ -11,13 +12,15 @@ use myoteleop::clock::SystemClock;
 use myoteleop::control::{ControlOutput, MotionSpeeds, Operator, StopReason};
 use myoteleop::gesture::Gesture;
 use myoteleop::learn::GestureClassifier;
+use myoteleop::learn::MotionTestConfig;
 use myoteleop::learn::classifier_choice::BuiltClassifiers;
 use myoteleop::live::{LiveCommand, LiveRunner, LiveSetup, LiveUpdate, TimeBase};
 use myoteleop::profile::template::ProfileTemplate;
+use myoteleop::protocol::motion_runner::{MotionRunner, MotionSetup, MotionUpdate};
 use myoteleop::robot::tasks::{Task, TaskId};
 use myoteleop::signal::acquisition::AcquisitionConfig;
 use myoteleop::signal::{SignalError, SignalSource, StreamInfo};
-use myoteleop::store::{Store, TaskTrialRecord, User};
+use myoteleop::store::{MotionTestRecord, Store, TaskTrialRecord, User};
 
 /// Quiet two-sleeve frames for `ok_frames`, then a read that hangs (until released).
 struct StallingSource {
@@ -264,5 +267,112 @@ fn faulty_contacts_force_rest_whatever_the_decoder_says_and_the_trial_keeps_for_
     let held = bad.contact_rest_s.expect("counted");
     for (arm, s) in ["left", "right"].iter().zip(held) {
         assert!((s - 2.5).abs() <= 0.081, "{arm} arm held {s} s");
+    }
+}
+
+/// A short Motion Test with the decoder that always says wrist flexion, on the simulated
+/// sleeves with or without faulty contacts (four on each arm; no donning check that day).
+fn motion_test_with_contacts(faults: bool) -> MotionTestRecord {
+    let dir = tempfile::tempdir().unwrap();
+    let (store, template) = demo_user(dir.path());
+    let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
+    for (arm, classes) in &template.vocabulary {
+        per_arm.insert(*arm, Box::new(AlwaysFlexion(classes.clone())));
+    }
+    let date: chrono::NaiveDate = "2026-12-16".parse().unwrap();
+    let mut cfg = myoteleop::signal::sim::day_config(7, date, 60.0);
+    if faults {
+        cfg.donning = cfg.donning.clone().with_demo_faults(7);
+    }
+    let sleeves = myoteleop::signal::sim::SimulatedSleeves::new(cfg).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let runner = MotionRunner::start(
+        MotionSetup {
+            store: store.clone(),
+            user: "P01".into(),
+            date,
+            source: Box::new(sleeves),
+            sim: None,
+            clock: Arc::new(myoteleop::clock::ManualClock::new()),
+            acquisition: AcquisitionConfig {
+                drop_backlog: false,
+                ..AcquisitionConfig::default()
+            },
+            classifiers: BuiltClassifiers {
+                per_arm,
+                description: BTreeMap::new(),
+            },
+            config: MotionTestConfig {
+                prepare_ms: 1000.0,
+                timeout_ms: 1500.0,
+                correct_to_complete: 5,
+                ..MotionTestConfig::default()
+            },
+        },
+        move |u| match u {
+            MotionUpdate::Ended { .. } | MotionUpdate::Failed(_) => tx.send(u).is_ok(),
+            _ => true,
+        },
+    )
+    .expect("the test starts");
+    let record = match rx
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the test ends")
+    {
+        MotionUpdate::Ended { record } => record,
+        other => panic!("{other:?}"),
+    };
+    runner.join();
+    assert_eq!(
+        store.motion_tests("P01", Some(date)).unwrap(),
+        vec![record.clone()]
+    );
+    record
+}
+
+#[test]
+fn a_motion_test_decodes_through_the_contact_gate_and_keeps_for_how_long_it_held() {
+    // good contacts: each arm's wrist flexion is decoded and completed, nothing is held
+    let good = motion_test_with_contacts(false);
+    let flexions: Vec<_> = good
+        .results
+        .iter()
+        .filter(|r| r.gesture == Gesture::WristFlexion)
+        .collect();
+    assert_eq!(flexions.len(), 2, "{:?}", good.results);
+    assert!(
+        flexions
+            .iter()
+            .all(|r| r.completed && r.realtime_accuracy == 1.0)
+    );
+    let c = good.contact_rest.expect("counted");
+    assert_eq!(c.held_s, [0.0, 0.0]);
+    // the demo vocabulary's motions, each 1 s of preparation and at most 1.5 s of motion
+    let n = good.results.len() as f64;
+    assert!(
+        c.test_s > n * 1.0 && c.test_s <= n * 2.5 + 0.5,
+        "{} s",
+        c.test_s
+    );
+
+    // electrodes bad (no donning check): both arms rest whatever the decoder says, as live
+    // control would, so no motion is selected and the record says why
+    let bad = motion_test_with_contacts(true);
+    assert!(
+        bad.results
+            .iter()
+            .all(|r| r.selection_time_ms.is_none() && r.realtime_accuracy == 0.0),
+        "{:?}",
+        bad.results
+    );
+    assert_eq!(bad.totals.completed, 0);
+    let c = bad.contact_rest.expect("counted");
+    // held from the first verdict (half a second) to the end, give or take a stride each side
+    for (arm, s) in ["left", "right"].iter().zip(c.held_s) {
+        assert!(
+            (s - (c.test_s - 0.5)).abs() <= 0.081,
+            "{arm} arm held {s} s of {}",
+            c.test_s
+        );
     }
 }

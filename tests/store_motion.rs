@@ -11,7 +11,7 @@ use myoteleop::control::StabilityParams;
 use myoteleop::gesture::Gesture;
 use myoteleop::signal::Arm;
 use myoteleop::store::{
-    GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, StoreError,
+    ContactRest, GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, StoreError,
 };
 
 fn result(arm: Arm, gesture: Gesture, accuracy: f64, completed: bool) -> GestureMotionResult {
@@ -41,6 +41,10 @@ fn record(user: &str, day: u32, at: &str, results: Vec<GestureMotionResult>) -> 
         prepare_ms: 3000.0,
         timeout_ms: 10_000.0,
         correct_to_complete: 20,
+        contact_rest: Some(ContactRest {
+            held_s: [0.0, 4.5],
+            test_s: 60.0,
+        }),
     }
 }
 
@@ -104,6 +108,21 @@ fn inconsistent_results_and_unknown_users_are_refused() {
         .add_motion_test(&record("p01", 14, "t", vec![bad]))
         .unwrap_err();
     assert!(e.to_string().contains("completed = true"), "{e}");
+    // a contact hold that is not a time, or longer than the test, names the field
+    for (held, test, want) in [
+        (f64::NAN, 60.0, "contact_rest.held_s = NaN"),
+        (-1.0, 60.0, "contact_rest.held_s = -1"),
+        (61.0, 60.0, "contact_rest.held_s = 61"),
+        (0.0, f64::INFINITY, "contact_rest.test_s = inf"),
+    ] {
+        let mut r = record("p01", 14, "t", vec![]);
+        r.contact_rest = Some(ContactRest {
+            held_s: [0.0, held],
+            test_s: test,
+        });
+        let e = s.add_motion_test(&r).unwrap_err().to_string();
+        assert!(e.contains(want), "{want}: {e}");
+    }
     assert!(matches!(
         s.add_motion_test(&record("nobody", 14, "t", vec![])),
         Err(StoreError::UnknownUser { .. })

@@ -15,7 +15,9 @@ use myoteleop::profile::ProfileTemplate;
 use myoteleop::protocol::motion_runner::{ArmLive, MotionUpdate};
 use myoteleop::signal::StreamInfo;
 use myoteleop::signal::layout::Arm;
-use myoteleop::store::{GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User};
+use myoteleop::store::{
+    ContactRest, GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User,
+};
 use myoteleop::tui::screens::ScreenId;
 use myoteleop::tui::screens::motion_test::Stage;
 use myoteleop::tui::{App, AppEvent, CalibSetup};
@@ -125,12 +127,15 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
             ArmLive {
                 arm: Arm::Left,
                 decision: Gesture::WristFlexion,
+                new_bad: 1,
                 classes: vec![Gesture::Rest, Gesture::WristFlexion],
                 smoothed: vec![0.1, 0.9],
             },
             ArmLive {
                 arm: Arm::Right,
                 decision: Gesture::Rest,
+                // its contacts went bad: the gate holds it, and the screen says why
+                new_bad: 3,
                 classes: vec![Gesture::Rest, Gesture::WristExtension],
                 smoothed: vec![0.95, 0.05],
             },
@@ -161,9 +166,15 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
         "(rests)",
         "0.90",
         "0.95",
+        "held at rest: 3 electrodes",
     ] {
         assert!(s.contains(want), "{want} missing:\n{s}");
     }
+    assert_eq!(
+        s.matches("held at rest").count(),
+        1,
+        "one flickering electrode on the left is tolerated:\n{s}"
+    );
     press(&mut a, KeyCode::Char('?'));
     assert!(screen(&a).contains("cancel the test"));
     press(&mut a, KeyCode::Esc);
@@ -185,6 +196,10 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
             prepare_ms: 3000.0,
             timeout_ms: 10_000.0,
             correct_to_complete: 20,
+            contact_rest: Some(ContactRest {
+                held_s: [0.0, 12.4],
+                test_s: 96.0,
+            }),
         },
     }));
     let s = screen(&a);
@@ -197,6 +212,7 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
         "totals: 1/1",
         "resting arms held rest: right 60.0 %",
         "would move the robot at rest",
+        "the right arm for 12.4 s of the 96.0 s test",
     ] {
         assert!(s.contains(want), "{want} missing:\n{s}");
     }

@@ -11,7 +11,7 @@ use clap::Args;
 use super::args::OutputFormat;
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
-use crate::learn::motion_test::describe_resting;
+use crate::learn::motion_test::{describe_contact_rest, describe_resting};
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
 use crate::paths::DataPaths;
 use crate::protocol::motion_runner::{MotionRunner, MotionSetup, MotionUpdate};
@@ -228,7 +228,11 @@ pub fn table(r: &MotionTestRecord) -> String {
         secs(t.mean_completion_time_ms),
         100.0 * t.mean_realtime_accuracy
     ));
-    if let Some(line) = describe_resting(&r.resting_accuracy()) {
+    let lines = [
+        describe_resting(&r.resting_accuracy()),
+        r.contact_rest.as_ref().and_then(describe_contact_rest),
+    ];
+    for line in lines.into_iter().flatten() {
         s.push_str(&line);
         s.push('\n');
     }

@@ -7,6 +7,8 @@
 //! first verdict arrives (the first half second of a session) the contacts are unknown, and
 //! unknown is doubt: nothing moves until they have been judged.
 
+use super::decoder::ArmDecision;
+use crate::gesture::Gesture;
 use crate::signal::quality::ContactVerdict;
 use crate::signal::{Arm, CHANNELS_PER_ARM};
 
@@ -67,9 +69,52 @@ impl ContactGate {
         new_bad > MAX_NEW_BAD_PER_ARM
     }
 
+    /// Per arm (left first), the electrodes bad now that were good at the check.
+    pub fn new_bad_per_arm(&self) -> [usize; 2] {
+        self.new_bad
+    }
+
     /// Whether `arm`'s decisions must be Rest.
     pub fn doubtful(&self, arm: Arm) -> bool {
         !self.judged || Self::over_limit(self.new_bad(arm))
+    }
+
+    /// Forces `d` to Rest when its arm is doubtful; the decoder's filters keep running
+    /// underneath, so the arm resumes from its current smoothing when the contacts recover.
+    /// Live control and the Motion Test both gate through here, so the test scores what would
+    /// have driven the robot.
+    pub fn apply(&self, d: &mut ArmDecision) {
+        if self.doubtful(d.arm) {
+            d.gesture = Gesture::Rest;
+            d.confidence = 0.0;
+            d.votes = 0;
+        }
+    }
+}
+
+/// Per arm, the stream time a session's decisions were held at Rest because the arm's contacts
+/// went bad ([`ContactGate::over_limit`]); the first half second, before any verdict, is not
+/// counted. Kept with task trials and Motion Tests so the clinician can tell a hold from a
+/// participant or a model that did not perform.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RestHold {
+    held_ms: [f64; 2],
+}
+
+impl RestHold {
+    /// One stride of `stride_ms` decided with `new_bad` electrodes bad per arm (left first).
+    pub fn stride(&mut self, new_bad: [usize; 2], stride_ms: f64) {
+        for (held, bad) in self.held_ms.iter_mut().zip(new_bad) {
+            if ContactGate::over_limit(bad) {
+                *held += stride_ms;
+            }
+        }
+    }
+
+    /// Seconds held per arm, each at most `session_s` (the strides' ends may overrun the
+    /// session's end by part of a stride).
+    pub fn seconds(&self, session_s: f64) -> [f64; 2] {
+        self.held_ms.map(|ms| (ms / 1000.0).min(session_s))
     }
 }
 
@@ -102,6 +147,39 @@ mod tests {
         // recovered
         g.update(&verdicts(&[]));
         assert!(!g.doubtful(Arm::Left));
+    }
+
+    #[test]
+    fn a_doubtful_arm_decides_rest_and_its_judged_hold_is_timed() {
+        use crate::gesture::Gesture;
+        let decision = |arm| ArmDecision {
+            arm,
+            gesture: Gesture::WristFlexion,
+            confidence: 0.9,
+            votes: 3,
+        };
+        let mut g = ContactGate::new(None);
+        let mut hold = RestHold::default();
+        // unjudged: both rest, but no contact has been seen bad, so nothing is counted
+        let mut d = decision(Arm::Left);
+        g.apply(&mut d);
+        assert_eq!((d.gesture, d.confidence, d.votes), (Gesture::Rest, 0.0, 0));
+        hold.stride(g.new_bad_per_arm(), 50.0);
+        g.update(&verdicts(&[130, 131]));
+        for _ in 0..10 {
+            hold.stride(g.new_bad_per_arm(), 50.0);
+        }
+        let (mut l, mut r) = (decision(Arm::Left), decision(Arm::Right));
+        g.apply(&mut l);
+        g.apply(&mut r);
+        assert_eq!(l, decision(Arm::Left), "good contacts decide as decoded");
+        assert_eq!(r.gesture, Gesture::Rest);
+        assert_eq!(hold.seconds(10.0), [0.0, 0.5]);
+        assert_eq!(
+            hold.seconds(0.3),
+            [0.0, 0.3],
+            "never longer than the session"
+        );
     }
 
     #[test]

@@ -37,11 +37,35 @@ use std::collections::BTreeMap;
 
 use crate::gesture::Gesture;
 use crate::signal::Arm;
-use crate::store::GestureMotionResult;
+use crate::store::{ContactRest, GestureMotionResult};
 
 /// Below this share of rest decisions a resting arm is shown as failing (the same 85 % the
 /// study's researcher asks of the cued arms' mean real-time accuracy).
 pub const RESTING_ARM_PASS: f64 = 0.85;
+
+/// How long the contact gate held arms at Rest during a test, e.g. `the contact gate held at
+/// rest the right arm for 12.4 s of the 96.0 s test: more of its electrodes are bad than at the
+/// donning check (check the sleeve)`; `None` when it held neither arm.
+pub fn describe_contact_rest(c: &ContactRest) -> Option<String> {
+    let held: Vec<String> = Arm::BOTH
+        .iter()
+        .zip(c.held_s)
+        .filter(|(_, s)| *s > 0.0)
+        .map(|(arm, s)| format!("the {} arm for {s:.1} s", arm.name()))
+        .collect();
+    if held.is_empty() {
+        return None;
+    }
+    let one = held.len() == 1;
+    Some(format!(
+        "the contact gate held at rest {} of the {:.1} s test: more of {} electrodes are bad than \
+         at the donning check (check the {})",
+        held.join(" and "),
+        c.test_s,
+        if one { "its" } else { "their" },
+        if one { "sleeve" } else { "sleeves" }
+    ))
+}
 
 /// How the resting arms held rest (from [`crate::store::MotionTestRecord::resting_accuracy`]),
 /// e.g. `resting arms held rest: left 100.0 %, right 62.0 % of their decisions while the other
@@ -470,6 +494,26 @@ mod tests {
             describe_resting(&both).unwrap(),
             "resting arms held rest: left 100.0 %, right 90.0 % of their decisions while the \
              other arm was tested"
+        );
+    }
+
+    #[test]
+    fn contact_holds_are_described_per_arm_and_none_is_silent() {
+        let c = |held_s| ContactRest {
+            held_s,
+            test_s: 96.0,
+        };
+        assert_eq!(describe_contact_rest(&c([0.0, 0.0])), None);
+        assert_eq!(
+            describe_contact_rest(&c([0.0, 12.4])).unwrap(),
+            "the contact gate held at rest the right arm for 12.4 s of the 96.0 s test: more of \
+             its electrodes are bad than at the donning check (check the sleeve)"
+        );
+        assert_eq!(
+            describe_contact_rest(&c([3.0, 12.4])).unwrap(),
+            "the contact gate held at rest the left arm for 3.0 s and the right arm for 12.4 s \
+             of the 96.0 s test: more of their electrodes are bad than at the donning check \
+             (check the sleeves)"
         );
     }
 

@@ -18,10 +18,9 @@ use crate::autonomy::modeswitch::{
 use crate::autonomy::{Condition, GuardHold, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
-    ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator,
+    ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator, RestHold,
     SwitchSource,
 };
-use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
 use crate::robot::{CameraId, JointCommand, Robot, SimRobot, drawing};
@@ -321,19 +320,13 @@ fn spawn_decoder(
                     AcquisitionEvent::Window(f) => {
                         let t0 = Instant::now();
                         let mut decisions = decoder.decide(&f.window.rms_uv);
-                        for d in &mut decisions {
-                            if contacts.doubtful(d.arm) {
-                                // on doubt, rest: the filters keep running underneath
-                                d.gesture = Gesture::Rest;
-                                d.confidence = 0.0;
-                                d.votes = 0;
-                            }
-                        }
+                        // on doubt, rest
+                        decisions.iter_mut().for_each(|d| contacts.apply(d));
                         DecoderMsg::Stride(Stride {
                             t_ms: f.window.start_sample as f64 * 1000.0 / fs + window_ms,
                             decisions,
                             decode_us: t0.elapsed().as_secs_f64() * 1e6,
-                            new_bad: [contacts.new_bad(Arm::Left), contacts.new_bad(Arm::Right)],
+                            new_bad: contacts.new_bad_per_arm(),
                         })
                     }
                     AcquisitionEvent::Quality(v) => {
@@ -416,12 +409,12 @@ fn run_inner(
     .map_err(|e| e.to_string())?;
     let decoder = p.decoder.take().ok_or("the decoder was already started")?;
     // the day's donning check is the contacts' baseline (none: every electrode must be ok)
-    let check = p
+    let baseline = p
         .setup
         .store
-        .donnings(&p.user.id, Some(p.setup.date))
+        .contact_baseline(&p.user.id, p.setup.date)
         .map_err(|e| e.to_string())?;
-    let contacts = ContactGate::new(check.last().map(|d| d.verdicts.as_slice()));
+    let contacts = ContactGate::new(baseline.as_deref());
     let decoder_thread = spawn_decoder(decoder, contacts, acq_rx, dec_tx, fs, window_ms)
         .map_err(|e| e.to_string())?;
 
@@ -496,7 +489,7 @@ fn run_inner(
     let mut last: Option<Stride> = None;
     // per arm, stream time its decisions were held at Rest for bad contacts
     let stride_ms = spec.stride as f64 * 1000.0 / fs;
-    let mut contact_rest_ms = [0.0f64; 2];
+    let mut contact_rest = RestHold::default();
     let mut last_decision_ms = 0.0;
     let mut now_ms = 0.0;
     let mut listening = true;
@@ -540,11 +533,7 @@ fn run_inner(
         if let Some(s) = &stride {
             outs.extend(p.controller.on_decision(now_ms, &s.decisions));
             last_decision_ms = now_ms;
-            for (held_ms, &bad) in contact_rest_ms.iter_mut().zip(&s.new_bad) {
-                if ContactGate::over_limit(bad) {
-                    *held_ms += stride_ms;
-                }
-            }
+            contact_rest.stride(s.new_bad, stride_ms);
         }
         // the goal the user works towards: the plan's next reach (the pilot knows it)
         let goal = pilot.as_ref().and_then(|tp| tp.goal_pose(&p.robot));
@@ -724,7 +713,7 @@ fn run_inner(
     trial.collisions = st.collisions;
     trial.assist = assist.stats();
     // (strides are counted from the first window's end, so this is within the trial's time)
-    trial.contact_rest_s = Some(contact_rest_ms.map(|ms| (ms / 1000.0).min(trial.time_s)));
+    trial.contact_rest_s = Some(contact_rest.seconds(trial.time_s));
     trial.ended_by = ended_by;
     // stored before the threads are joined: a hung device must not lose the trial
     let stored = p.setup.store.add_task_trial(&trial);

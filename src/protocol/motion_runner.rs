@@ -1,8 +1,11 @@
 //! The Motion Test runner: the background thread that runs the live loop — stream → pipeline →
-//! per arm the classifier's probabilities for its 128 RMS values → [`StabilityFilter`](crate::control::stability::StabilityFilter) →
-//! [`MotionTestEngine`] — lets the simulated participant attempt each cued gesture, and stores
-//! the result when the test finishes. A cancelled test stores nothing (partial results must not
-//! pick the gestures of targeted re-collection).
+//! per arm the classifier's probabilities for its 128 RMS values →
+//! [`StabilityFilter`](crate::control::stability::StabilityFilter) → live control's
+//! [`ContactGate`] → [`MotionTestEngine`] — lets the simulated participant attempt each cued
+//! gesture, and stores the result when the test finishes. A cancelled test stores nothing
+//! (partial results must not pick the gestures of targeted re-collection). The gate holds an
+//! arm whose contacts went bad at Rest as live control does, so the test scores what would
+//! drive the robot, and the record keeps how long it held each arm.
 //!
 //! Session time is the stream's sample clock (a decision is made at the end of its window), so
 //! the metrics do not depend on how fast the machine runs a simulation (`--speed`).
@@ -14,7 +17,7 @@ use std::sync::mpsc::{self, Receiver};
 use chrono::NaiveDate;
 
 use crate::clock::Clock;
-use crate::control::ArmDecoder;
+use crate::control::{ArmDecoder, ContactGate, RestHold};
 use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::learn::motion_test::{
@@ -26,7 +29,9 @@ use crate::signal::acquisition::{
 use crate::signal::sim::SimControl;
 use crate::signal::window::WindowSpec;
 use crate::signal::{Arm, SignalSource};
-use crate::store::{GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User};
+use crate::store::{
+    ContactRest, GestureMotionResult, MotionTestRecord, MotionTestTotals, Store, User,
+};
 use crate::study::{FollowerConfig, MotionFollower, StreamTime};
 use crate::worker::Worker;
 
@@ -57,6 +62,9 @@ pub enum MotionCommand {
 pub struct ArmLive {
     pub arm: Arm,
     pub decision: Gesture,
+    /// Electrodes bad since the day's donning check; over the contact gate's limit the arm's
+    /// decisions are held at Rest ([`ContactGate::over_limit`]).
+    pub new_bad: usize,
     pub classes: Vec<Gesture>,
     /// The filter's smoothed probabilities, one per class.
     pub smoothed: Vec<f32>,
@@ -144,6 +152,8 @@ struct Prepared {
     user: User,
     engine: MotionTestEngine,
     decoders: Vec<ArmDecoder>,
+    /// Live control's contact gate, against the day's donning check.
+    contacts: ContactGate,
     description: BTreeMap<Arm, String>,
 }
 
@@ -175,11 +185,18 @@ fn prepare(mut setup: MotionSetup) -> Result<Prepared, MotionRunnerError> {
         })?;
         decoders.push(ArmDecoder::new(*arm, classifier, &user.stability)?);
     }
+    let contacts = ContactGate::new(
+        setup
+            .store
+            .contact_baseline(&user.id, setup.date)?
+            .as_deref(),
+    );
     Ok(Prepared {
         setup,
         user,
         engine,
         decoders,
+        contacts,
         description,
     })
 }
@@ -229,6 +246,9 @@ fn run_inner(
     });
     let mut started = false;
     let mut outcome: Option<MotionUpdate> = None;
+    let stride_ms =
+        WindowSpec::for_rate(fs).map_err(|e| e.to_string())?.stride as f64 * 1000.0 / fs;
+    let mut held = RestHold::default();
     for ev in rx.iter() {
         match ev {
             AcquisitionEvent::Window(f) => {
@@ -244,9 +264,16 @@ fn run_inner(
                 let decisions: Vec<(Arm, Gesture)> = if events.contains(&MotionEvent::Cancelled) {
                     Vec::new()
                 } else {
+                    held.stride(p.contacts.new_bad_per_arm(), stride_ms);
+                    let contacts = &p.contacts;
                     p.decoders
                         .iter_mut()
-                        .map(|d| (d.arm(), d.decide(&f.window.rms_uv).gesture))
+                        .map(|d| {
+                            let mut decision = d.decide(&f.window.rms_uv);
+                            // on doubt, rest, as live control does
+                            contacts.apply(&mut decision);
+                            (d.arm(), decision.gesture)
+                        })
                         .collect()
                 };
                 if !decisions.is_empty() {
@@ -259,7 +286,7 @@ fn run_inner(
                     }
                     match &e {
                         MotionEvent::Finished { results } => {
-                            let record = record(p, results);
+                            let record = record(p, results, held, now_ms / 1000.0);
                             p.setup
                                 .store
                                 .add_motion_test(&record)
@@ -287,6 +314,7 @@ fn run_inner(
                         .map(|(d, (_, g))| ArmLive {
                             arm: d.arm(),
                             decision: *g,
+                            new_bad: p.contacts.new_bad(d.arm()),
                             classes: d.classes().to_vec(),
                             smoothed: d.smoothed().to_vec(),
                         })
@@ -313,9 +341,8 @@ fn run_inner(
                 acquisition.stop();
                 return Err(format!("the stream failed: {reason}; nothing was stored"));
             }
-            AcquisitionEvent::Started(_)
-            | AcquisitionEvent::Quality(_)
-            | AcquisitionEvent::Frames { .. } => {}
+            AcquisitionEvent::Quality(v) => p.contacts.update(&v),
+            AcquisitionEvent::Started(_) | AcquisitionEvent::Frames { .. } => {}
         }
     }
     // The acquisition thread may be blocked sending into a full channel: closing it first
@@ -328,7 +355,13 @@ fn run_inner(
     Ok(())
 }
 
-fn record(p: &Prepared, results: &[GestureMotionResult]) -> MotionTestRecord {
+/// The stored test; `test_s`: its length on the stream's clock.
+fn record(
+    p: &Prepared,
+    results: &[GestureMotionResult],
+    held: RestHold,
+    test_s: f64,
+) -> MotionTestRecord {
     let c = p.engine.config();
     MotionTestRecord {
         user: p.user.id.clone(),
@@ -341,5 +374,9 @@ fn record(p: &Prepared, results: &[GestureMotionResult]) -> MotionTestRecord {
         prepare_ms: c.prepare_ms,
         timeout_ms: c.timeout_ms,
         correct_to_complete: c.correct_to_complete,
+        contact_rest: Some(ContactRest {
+            held_s: held.seconds(test_s),
+            test_s,
+        }),
     }
 }

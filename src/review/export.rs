@@ -212,6 +212,9 @@ pub const HEADERS: [&[&str]; 11] = [
         "mean_realtime_accuracy_pct",
         "left_resting_rest_pct",
         "right_resting_rest_pct",
+        "contact_rest_left_s",
+        "contact_rest_right_s",
+        "test_s",
     ],
     &["day", "date", "at_utc", "reason", "note"],
     &[

@@ -232,6 +232,11 @@ pub fn motion_tests(r: &Review) -> TextTable {
                 format!("{:.1}", m.mean_realtime_accuracy_pct),
                 dash(m.left_resting_rest_pct, 1),
                 dash(m.right_resting_rest_pct, 1),
+                format!(
+                    "{} / {}",
+                    dash(m.contact_rest_left_s, 1),
+                    dash(m.contact_rest_right_s, 1)
+                ),
             ]
         })
         .collect();
@@ -247,6 +252,7 @@ pub fn motion_tests(r: &Review) -> TextTable {
             "accuracy %",
             "left at rest %",
             "right at rest %",
+            "held at rest L / R s",
         ],
         rows,
     )
@@ -488,6 +494,7 @@ mod tests {
             "held at rest L / R s",
             "ended by",
             "0.0 / 12.4",
+            "0.0 / 7.5",
         ] {
             assert!(text.contains(want), "{want} missing:\n{text}");
         }

@@ -422,10 +422,11 @@ mod tests {
                 "crashed {crashed}"
             );
             assert_eq!(trial.contact_rest_s, None);
-            // re-running the last migration (a crash before v4 was recorded) keeps records
-            let last = schema::MIGRATIONS.last().unwrap();
-            assert_eq!(last.from, 3);
-            (last.apply)(&s.inner.db).unwrap();
+            // re-running the task trials' v4 migration (a crash before v4 was recorded) keeps
+            // records
+            let v4 = &schema::MIGRATIONS[3];
+            assert_eq!(v4.from, 3);
+            (v4.apply)(&s.inner.db).unwrap();
             assert_eq!(
                 read_back(&s),
                 (user.clone(), trial.clone()),

@@ -38,7 +38,7 @@ pub use demonstrations::demonstration_key;
 pub use error::StoreError;
 pub use export::{ExportSummary, export_user};
 pub use models::{ModelMetrics, ModelRecord, Normalisation, NormalisationSource, TrainingScope};
-pub use motion_tests::{GestureMotionResult, MotionTestRecord, MotionTestTotals};
+pub use motion_tests::{ContactRest, GestureMotionResult, MotionTestRecord, MotionTestTotals};
 pub use questionnaires::{QuestionnaireRecord, Respondent};
 pub use records::{
     CollectionSession, Day, DonningRecord, EffortBand, Heatmap, ModelId, Phase, RecalibrationEvent,

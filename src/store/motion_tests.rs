@@ -100,6 +100,21 @@ pub struct MotionTestRecord {
     pub timeout_ms: f64,
     /// Correct decisions that complete a gesture (20 in BioPatRec).
     pub correct_to_complete: u32,
+    /// How long live control's contact gate held each arm at Rest during the test. The test
+    /// decodes through the gate, so a hold scores as rest: without this, a test spoiled by
+    /// lifted contacts reads as a model or a participant that did not perform. `None`: stored
+    /// before schema v5, whose tests did not apply the gate.
+    pub contact_rest: Option<ContactRest>,
+}
+
+/// Per arm, the seconds of a Motion Test its decisions were held at Rest because more of its
+/// electrodes were bad than at the day's donning check ([`crate::control::RestHold`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ContactRest {
+    /// Left arm first.
+    pub held_s: [f64; 2],
+    /// The test's length on the stream's clock, s.
+    pub test_s: f64,
 }
 
 impl MotionTestRecord {
@@ -238,8 +253,17 @@ impl From<v2::MotionTestRecord> for MotionTestRecord {
             prepare_ms: r.prepare_ms,
             timeout_ms: r.timeout_ms,
             correct_to_complete: r.correct_to_complete,
+            contact_rest: None,
         }
     }
+}
+
+/// Schema v4 → v5: Motion Tests gained `contact_rest` at their end; earlier tests did not apply
+/// the contact gate, so it is `None` (one zero byte). Idempotent: a record that already
+/// decodes as v5 (written by the v2 → v3 migration, or migrated before a crash) is left alone.
+pub(super) fn migrate_motion_tests_v4_to_v5(db: &sled::Db) -> sled::Result<()> {
+    let tree = db.open_tree(super::schema::tree::MOTION_TESTS)?;
+    super::schema::append_fields::<MotionTestRecord>(&tree, &[0])
 }
 
 impl Store {
@@ -261,6 +285,25 @@ impl Store {
                     r.gesture,
                     r.completed,
                     r.completion_time_ms
+                )));
+            }
+        }
+        if let Some(c) = &t.contact_rest {
+            if !(c.test_s.is_finite() && c.test_s >= 0.0) {
+                return Err(StoreError::Invalid(format!(
+                    "motion test: contact_rest.test_s = {} must be a finite number ≥ 0",
+                    c.test_s
+                )));
+            }
+            if let Some(v) = c
+                .held_s
+                .iter()
+                .find(|v| !(v.is_finite() && (0.0..=c.test_s).contains(*v)))
+            {
+                return Err(StoreError::Invalid(format!(
+                    "motion test: contact_rest.held_s = {v} must be between 0 and the test's \
+                     test_s ({})",
+                    c.test_s
                 )));
             }
         }
@@ -360,15 +403,53 @@ mod tests {
             db.flush().unwrap();
         }
         let s = Store::open(&path).unwrap();
-        let read = |s: &Store| {
-            let v = s.inner.motion_tests.get("p01\0k").unwrap().unwrap();
-            postcard::from_bytes::<MotionTestRecord>(&v).unwrap()
-        };
-        assert_eq!(read(&s), want);
+        assert_eq!(read_exact(&s), want);
         // the record has no counted resting decisions: no resting score for it
         assert!(want.resting_accuracy().is_empty());
         // re-running (a crash before the version was recorded) leaves the v3 record alone
         migrate_motion_tests_v2_to_v3(&s.inner.db).unwrap();
-        assert_eq!(read(&s), want);
+        assert_eq!(read_exact(&s), want);
+        // and so does v5's (it was written with v5's `contact_rest` already)
+        migrate_motion_tests_v4_to_v5(&s.inner.db).unwrap();
+        assert_eq!(read_exact(&s), want);
+    }
+
+    /// The test stored under `p01\0k`, decoded as the current layout with no byte left over.
+    fn read_exact(s: &Store) -> MotionTestRecord {
+        let v = s.inner.motion_tests.get("p01\0k").unwrap().unwrap();
+        let (r, rest) = postcard::take_from_bytes::<MotionTestRecord>(&v).unwrap();
+        assert!(rest.is_empty(), "{} bytes left over", rest.len());
+        r
+    }
+
+    #[test]
+    fn a_v4_motion_test_gains_an_uncounted_contact_hold_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v4");
+        let (_, want) = v2_and_v3();
+        assert_eq!(want.contact_rest, None);
+        // v4 wrote everything but the trailing `contact_rest` (`None` is one zero byte)
+        let mut v4 = postcard::to_stdvec(&want).unwrap();
+        assert_eq!(v4.pop(), Some(0));
+        {
+            let db = sled::open(&path).unwrap();
+            for m in &crate::store::schema::MIGRATIONS[..4] {
+                (m.apply)(&db).unwrap();
+            }
+            db.open_tree(tree::META)
+                .unwrap()
+                .insert(meta_key::SCHEMA_VERSION, &4u32.to_be_bytes())
+                .unwrap();
+            db.open_tree(tree::MOTION_TESTS)
+                .unwrap()
+                .insert("p01\0k", v4)
+                .unwrap();
+            db.flush().unwrap();
+        }
+        let s = Store::open(&path).unwrap();
+        assert_eq!(read_exact(&s), want);
+        // a crash before v5 was recorded: the re-run appends nothing
+        migrate_motion_tests_v4_to_v5(&s.inner.db).unwrap();
+        assert_eq!(read_exact(&s), want);
     }
 }

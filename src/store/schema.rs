@@ -61,6 +61,7 @@
 //! | 1 | 2 | create `demonstrations` (and its `meta` description); users gain `auto_mode_switching` (false), task trials `autonomy` (teleop) and `assist` (zero counts) |
 //! | 2 | 3 | Motion Test results gain `resting_arm_decisions` (0: not counted); rewritten in one transaction with the marker `meta/migrated/v3/motion_tests` |
 //! | 3 | 4 | task trials gain `contact_rest_s` (`None`: not counted) |
+//! | 4 | 5 | Motion Tests gain `contact_rest` (`None`: the test did not apply the contact gate) |
 
 use std::path::Path;
 
@@ -73,7 +74,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// Tree names.
 pub mod tree {
@@ -409,6 +410,11 @@ pub const MIGRATIONS: &[Migration] = &[
         from: 3,
         what: "task trials keep how long the contact gate held each arm at rest",
         apply: super::task_trials::migrate_task_trials_v3_to_v4,
+    },
+    Migration {
+        from: 4,
+        what: "Motion Tests apply the contact gate and keep how long it held each arm",
+        apply: super::motion_tests::migrate_motion_tests_v4_to_v5,
     },
 ];
 

@@ -157,6 +157,16 @@ impl Store {
         self.scan_per_day(&self.inner.donnings, "donning", "donnings", user, date)
     }
 
+    /// The verdicts of the user's last donning check on `date`: the baseline of that day's
+    /// live contact gate ([`crate::control::ContactGate`]); `None` without a check.
+    pub fn contact_baseline(
+        &self,
+        user: &str,
+        date: NaiveDate,
+    ) -> Result<Option<Vec<crate::signal::quality::ContactVerdict>>, StoreError> {
+        Ok(self.donnings(user, Some(date))?.pop().map(|d| d.verdicts))
+    }
+
     /// Appends a record under `user \0 date \0 next seq` of a per-day log tree, durably.
     pub(super) fn append_per_day<T: serde::Serialize>(
         &self,

@@ -7,7 +7,9 @@
 //! ([`contacts`], stored as the day's donning check); MVC; two daily collection
 //! sessions (effort bands alternating); the day's per-arm CNNs trained on them (the paper's
 //! "today" scope) and a Motion Test; then the day's task trials. After the training and after
-//! each trial the researcher checks online control with a Motion Test; when its mean real-time
+//! each trial the researcher checks online control with a Motion Test (decoded through live
+//! control's contact gate, so an arm whose electrodes went bad since the day's last contact
+//! check scores as rest, as it would drive); when its mean real-time
 //! accuracy is below [`StudyConfig::recalibrate_below`], or an arm held rest in less than that
 //! share of its decisions while the other arm was tested, or the participant could not complete
 //! the trial, they recalibrate — re-check the contacts, log the reason (sleeve shift if
@@ -15,7 +17,9 @@
 //! or electrodes went faulty, else fatigue), run a targeted
 //! re-collection of the gestures the test found weakest, retrain on the whole day, accept each
 //! retrained model unless its held-out accuracy fell far below the one it replaces
-//! ([`REJECT_RETRAINED_BELOW`]), and check again. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
+//! ([`REJECT_RETRAINED_BELOW`]), and check again. A test whose contact gate held an arm
+//! ([`RECALIBRATE_AFTER_HOLD_S`]) makes them recalibrate too, retraining that arm: its
+//! contacts are not the ones its model was trained on. On day 6 the right hand's vocabulary is reduced to three gestures: the cosine
 //! similarity analysis of day 5's data is stored as the decision (overridden, with the reason,
 //! where it differs from the standardized configuration the mode mapping is built for).
 //! Between days the participant practises ([`Skill`]) and fatigue resets.
@@ -42,6 +46,7 @@ use crate::control::MotionSpeeds;
 use crate::gesture::Gesture;
 use crate::learn::dataset::{is_training_session, training_trials};
 use crate::learn::job::{ArmReport, DayReport, TrainRequest, run_training};
+use crate::learn::motion_test::describe_contact_rest;
 use crate::learn::training::{FINE_TUNE_EPOCHS, TrainConfig, TrainEvent};
 use crate::learn::vocabulary::{Analysis, DecisionContext, evaluate_override};
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
@@ -268,6 +273,15 @@ pub fn run_study(
 /// trial anyone watching would call slow, not one of the usual ups and downs.
 pub const SLOWER_THAN_USUAL: f64 = 1.5;
 
+/// A Motion Test whose contact gate held an arm this long makes the researcher recalibrate
+/// even when its score passed, s: one contact span (0.5 s) judged bad can be a flicker; two in
+/// a row are contacts that stay bad. The gate holds such an arm in live control too, and each
+/// contraction waits for a good span before it moves the robot (session 23, seed 1: a cup trial
+/// whose right arm was held 219 s of 304 s after a test that passed at 100 % with a 24 s hold;
+/// re-checking the contacts without recalibrating, so that the gate accepted them, let the
+/// model decode the bad contacts and the trial ran out its 600 s with 189 mode switches).
+pub const RECALIBRATE_AFTER_HOLD_S: f64 = 1.0;
+
 /// What the researcher's look at online control followed.
 #[derive(Debug, Clone, Copy)]
 enum Trigger<'a> {
@@ -302,6 +316,18 @@ pub const REJECT_RETRAINED_BELOW: f64 = 0.10;
 /// the clinician sees on the training screen before accepting a model (a recalibration's
 /// targeted session holds the day's last trials of its gestures, so its rest trials can all be
 /// held out and a model trained without them read the re-placed sleeve's rest as a motion).
+/// The arms the test's contact gate held for at least [`RECALIBRATE_AFTER_HOLD_S`] (tests
+/// stored before the gate was applied have none).
+fn held_arms(check: &MotionTestRecord) -> Vec<Arm> {
+    let Some(c) = check.contact_rest else {
+        return Vec::new();
+    };
+    Arm::BOTH
+        .into_iter()
+        .filter(|arm| c.held_s[arm.index()] >= RECALIBRATE_AFTER_HOLD_S)
+        .collect()
+}
+
 fn rejects(new: &ArmReport, old: &ArmReport) -> Option<f64> {
     let drop = f64::from(old.metrics.test_accuracy) - f64::from(new.metrics.test_accuracy);
     (drop > REJECT_RETRAINED_BELOW).then_some(drop)
@@ -532,7 +558,13 @@ impl Study<'_> {
             .into_iter()
             .filter(|(_, a)| *a < self.cfg.recalibrate_below)
             .collect();
-        if (accuracy >= self.cfg.recalibrate_below && restless.is_empty() && !failed && !slow)
+        // an arm the contact gate held: its contacts are not those its model was trained on
+        let held = held_arms(&cal.check);
+        if (accuracy >= self.cfg.recalibrate_below
+            && restless.is_empty()
+            && held.is_empty()
+            && !failed
+            && !slow)
             || cal.reasons.len() as u32 >= self.cfg.max_recalibrations
         {
             return Ok(());
@@ -547,6 +579,13 @@ impl Study<'_> {
                 )
             })
             .collect();
+        // the test decodes through live control's contact gate: a hold is why it scored low
+        let held_note = cal
+            .check
+            .contact_rest
+            .as_ref()
+            .and_then(describe_contact_rest)
+            .map_or(String::new(), |d| format!("; {d}"));
         // the researcher re-checks the contacts at rest before re-collecting
         let recheck = self.contact_check(date)?;
         let reason = self.reason(&recheck);
@@ -576,6 +615,7 @@ impl Study<'_> {
                     100.0 * accuracy
                 ),
             } + &restless_note
+                + &held_note
                 + &self.contacts.note(&recheck),
         })?;
         let targeted = self.cfg.protocols.targeted.clone();
@@ -583,7 +623,8 @@ impl Study<'_> {
         let mut arms = self.arms_recollected(&targeted, &weakest)?;
         // a restless arm rests through the re-collection's other-arm gestures and its rest
         // trials: its model is retrained on that too
-        for (arm, _) in &restless {
+        // and a held arm's model is retrained on the contacts as they are now
+        for arm in restless.iter().map(|(arm, _)| arm).chain(&held) {
             if !arms.contains(arm) {
                 arms.push(*arm);
             }
@@ -1069,6 +1110,35 @@ mod tests {
             previous_active: None,
             fine_tuned_from: None,
         }
+    }
+
+    #[test]
+    fn a_hold_of_two_contact_spans_makes_its_arm_recalibrate() {
+        let test = |contact_rest| MotionTestRecord {
+            user: "sim-p01".into(),
+            date: NaiveDate::from_ymd_opt(2026, 12, 15).unwrap(),
+            at_utc: String::new(),
+            classifier: BTreeMap::new(),
+            results: Vec::new(),
+            totals: crate::store::MotionTestTotals::of(&[]),
+            stability: crate::control::StabilityParams::default(),
+            prepare_ms: 3000.0,
+            timeout_ms: 10_000.0,
+            correct_to_complete: 20,
+            contact_rest,
+        };
+        let held = |left, right| {
+            Some(crate::store::ContactRest {
+                held_s: [left, right],
+                test_s: 28.0,
+            })
+        };
+        assert_eq!(held_arms(&test(None)), [], "not counted");
+        assert_eq!(held_arms(&test(held(0.0, 0.0))), []);
+        assert_eq!(held_arms(&test(held(0.5, 0.96))), [], "a flicker");
+        assert_eq!(held_arms(&test(held(0.0, 1.0))), [Arm::Right]);
+        assert_eq!(held_arms(&test(held(23.9, 0.0))), [Arm::Left]);
+        assert_eq!(held_arms(&test(held(2.0, 3.0))), [Arm::Left, Arm::Right]);
     }
 
     #[test]

@@ -153,6 +153,10 @@ pub fn seed(dir: &Path) {
             prepare_ms: 3000.0,
             timeout_ms: 10000.0,
             correct_to_complete: 20,
+            contact_rest: Some(myoteleop::store::ContactRest {
+                held_s: [0.0, 0.0],
+                test_s: 95.0,
+            }),
         })
         .unwrap();
     let cup = "drink-from-cup";

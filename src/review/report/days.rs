@@ -91,6 +91,12 @@ pub struct MotionTestRow {
     pub left_resting_rest_pct: Option<f64>,
     /// The same for the right arm while the left was tested.
     pub right_resting_rest_pct: Option<f64>,
+    /// Seconds the contact gate held the left arm at Rest during the test; `None` for tests
+    /// before schema v5, which did not apply the gate.
+    pub contact_rest_left_s: Option<f64>,
+    pub contact_rest_right_s: Option<f64>,
+    /// The test's length, s (`None` before schema v5).
+    pub test_s: Option<f64>,
 }
 
 /// One vocabulary decision (dated by its screening day).
@@ -190,6 +196,9 @@ pub(super) fn day_reviews(cal: &Calendar, arms: &[Arm], r: &Records) -> Vec<DayR
                         mean_realtime_accuracy_pct: 100.0 * t.totals.mean_realtime_accuracy,
                         left_resting_rest_pct: resting.get(&Arm::Left).map(|a| 100.0 * a),
                         right_resting_rest_pct: resting.get(&Arm::Right).map(|a| 100.0 * a),
+                        contact_rest_left_s: t.contact_rest.map(|c| c.held_s[0]),
+                        contact_rest_right_s: t.contact_rest.map(|c| c.held_s[1]),
+                        test_s: t.contact_rest.map(|c| c.test_s),
                     }
                 })
                 .collect(),

@@ -11,8 +11,8 @@ use crate::control::StabilityParams;
 use crate::gesture::Gesture;
 use crate::review::questionnaire::{SusAnswers, TlxAnswers};
 use crate::store::{
-    ModelMetrics, MotionTestTotals, Normalisation, NormalisationSource, Pilot, RecalibrationReason,
-    Respondent, TrainingScope,
+    ContactRest, ModelMetrics, MotionTestTotals, Normalisation, NormalisationSource, Pilot,
+    RecalibrationReason, Respondent, TrainingScope,
 };
 
 fn date(d: u32) -> NaiveDate {
@@ -156,6 +156,10 @@ pub(crate) fn records() -> Records {
             prepare_ms: 3000.0,
             timeout_ms: 10000.0,
             correct_to_complete: 20,
+            contact_rest: Some(ContactRest {
+                held_s: [0.0, 7.5],
+                test_s: 96.0,
+            }),
         }],
         task_trials: vec![
             trial(5, cup, Teleop, true, 300.0),
@@ -261,6 +265,10 @@ fn each_day_reports_its_last_model_trained_on_its_own_data() {
     let mt = &r.day(3).unwrap().motion_tests[0];
     assert_eq!((mt.tested, mt.completed), (4, 3));
     assert!(close(mt.completion_rate_pct, 75.0) && close(mt.mean_realtime_accuracy_pct, 85.0));
+    assert_eq!(
+        (mt.contact_rest_left_s, mt.contact_rest_right_s, mt.test_s),
+        (Some(0.0), Some(7.5), Some(96.0))
+    );
     assert!(r.day(5).unwrap().arm(Arm::Left).unwrap().model_id.is_none());
 }
 

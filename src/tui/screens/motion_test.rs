@@ -13,10 +13,11 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
+use crate::control::ContactGate;
 use crate::gesture::Gesture;
 use crate::learn::motion_test::{
     MotionEvent, MotionItem, MotionPhase, MotionTestConfig, RESTING_ARM_PASS, Tally,
-    describe_resting,
+    describe_contact_rest, describe_resting,
 };
 use crate::learn::{ClassifierChoice, build_classifiers};
 use crate::profile::Catalog;
@@ -348,6 +349,16 @@ impl MotionTestScreen {
                     theme::dim(),
                 ),
             ]));
+            if ContactGate::over_limit(a.new_bad) {
+                // the decision is Rest because of the sleeve, not the participant
+                lines.push(Line::styled(
+                    format!(
+                        "  held at rest: {} electrodes bad since the donning check (check the sleeve)",
+                        a.new_bad
+                    ),
+                    theme::warn(),
+                ));
+            }
             for (g, p) in a.classes.iter().zip(&a.smoothed) {
                 let n = (p.clamp(0.0, 1.0) * 20.0).round() as usize;
                 lines.push(Line::from(vec![
@@ -401,6 +412,9 @@ impl MotionTestScreen {
                     theme::good()
                 };
                 lines.push(Line::styled(line, style));
+            }
+            if let Some(line) = rec.contact_rest.as_ref().and_then(describe_contact_rest) {
+                lines.push(Line::styled(line, theme::warn()));
             }
         }
         lines
