@@ -182,11 +182,17 @@ impl GestureClassifier for AlwaysFlexion {
     }
 }
 
-/// A 3 s lockstep trial with a decoder that always says wrist flexion, on the simulated
-/// sleeves with or without faulty contacts (four on each arm; no donning check that day).
-fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
-    let dir = tempfile::tempdir().unwrap();
-    let (store, template) = demo_user(dir.path());
+/// User P01 on 2026-12-16 with [`AlwaysFlexion`] for each arm, and the day's simulated sleeves
+/// with or without the demo's faulty contacts (four on each arm); no donning check that day.
+struct Flexion {
+    store: Store,
+    date: chrono::NaiveDate,
+    sleeves: myoteleop::signal::sim::SimulatedSleeves,
+    per_arm: BTreeMap<myoteleop::signal::Arm, Box<dyn GestureClassifier>>,
+}
+
+fn always_flexion(dir: &std::path::Path, faults: bool) -> Flexion {
+    let (store, template) = demo_user(dir);
     let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
     for (arm, classes) in &template.vocabulary {
         per_arm.insert(*arm, Box::new(AlwaysFlexion(classes.clone())));
@@ -197,6 +203,24 @@ fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
         cfg.donning = cfg.donning.clone().with_demo_faults(7);
     }
     let sleeves = myoteleop::signal::sim::SimulatedSleeves::new(cfg).unwrap();
+    Flexion {
+        store,
+        date,
+        sleeves,
+        per_arm,
+    }
+}
+
+/// A 3 s lockstep trial with a decoder that always says wrist flexion, on the simulated
+/// sleeves with or without faulty contacts (four on each arm; no donning check that day).
+fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
+    let dir = tempfile::tempdir().unwrap();
+    let Flexion {
+        store,
+        date,
+        sleeves,
+        per_arm,
+    } = always_flexion(dir.path(), faults);
     let (tx, rx) = mpsc::channel();
     let runner = LiveRunner::start(
         LiveSetup {
@@ -274,17 +298,12 @@ fn faulty_contacts_force_rest_whatever_the_decoder_says_and_the_trial_keeps_for_
 /// sleeves with or without faulty contacts (four on each arm; no donning check that day).
 fn motion_test_with_contacts(faults: bool) -> MotionTestRecord {
     let dir = tempfile::tempdir().unwrap();
-    let (store, template) = demo_user(dir.path());
-    let mut per_arm: BTreeMap<_, Box<dyn GestureClassifier>> = BTreeMap::new();
-    for (arm, classes) in &template.vocabulary {
-        per_arm.insert(*arm, Box::new(AlwaysFlexion(classes.clone())));
-    }
-    let date: chrono::NaiveDate = "2026-12-16".parse().unwrap();
-    let mut cfg = myoteleop::signal::sim::day_config(7, date, 60.0);
-    if faults {
-        cfg.donning = cfg.donning.clone().with_demo_faults(7);
-    }
-    let sleeves = myoteleop::signal::sim::SimulatedSleeves::new(cfg).unwrap();
+    let Flexion {
+        store,
+        date,
+        sleeves,
+        per_arm,
+    } = always_flexion(dir.path(), faults);
     let (tx, rx) = mpsc::channel();
     let runner = MotionRunner::start(
         MotionSetup {

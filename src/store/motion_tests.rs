@@ -386,22 +386,8 @@ mod tests {
         let (bytes, want) = v2_and_v3();
         assert_eq!(want.results[0].resting_arm_decisions, 0);
         assert_eq!(want.results[0].other_arm_active, 7);
-        {
-            // a v2 database: its trees, version 2 and one v2 Motion Test
-            let db = sled::open(&path).unwrap();
-            for m in &crate::store::schema::MIGRATIONS[..2] {
-                (m.apply)(&db).unwrap();
-            }
-            db.open_tree(tree::META)
-                .unwrap()
-                .insert(meta_key::SCHEMA_VERSION, &2u32.to_be_bytes())
-                .unwrap();
-            db.open_tree(tree::MOTION_TESTS)
-                .unwrap()
-                .insert("p01\0k", bytes)
-                .unwrap();
-            db.flush().unwrap();
-        }
+        // a v2 database: its trees, version 2 and one v2 Motion Test
+        database_at(&path, 2, bytes);
         let s = Store::open(&path).unwrap();
         assert_eq!(read_exact(&s), want);
         // the record has no counted resting decisions: no resting score for it
@@ -412,6 +398,24 @@ mod tests {
         // and so does v5's (it was written with v5's `contact_rest` already)
         migrate_motion_tests_v4_to_v5(&s.inner.db).unwrap();
         assert_eq!(read_exact(&s), want);
+    }
+
+    /// A database at schema `version` (its trees and that version) holding one Motion Test,
+    /// `record`, under `p01\0k`.
+    fn database_at(path: &std::path::Path, version: u32, record: Vec<u8>) {
+        let db = sled::open(path).unwrap();
+        for m in &crate::store::schema::MIGRATIONS[..version as usize] {
+            (m.apply)(&db).unwrap();
+        }
+        db.open_tree(tree::META)
+            .unwrap()
+            .insert(meta_key::SCHEMA_VERSION, &version.to_be_bytes())
+            .unwrap();
+        db.open_tree(tree::MOTION_TESTS)
+            .unwrap()
+            .insert("p01\0k", record)
+            .unwrap();
+        db.flush().unwrap();
     }
 
     /// The test stored under `p01\0k`, decoded as the current layout with no byte left over.
@@ -431,21 +435,7 @@ mod tests {
         // v4 wrote everything but the trailing `contact_rest` (`None` is one zero byte)
         let mut v4 = postcard::to_stdvec(&want).unwrap();
         assert_eq!(v4.pop(), Some(0));
-        {
-            let db = sled::open(&path).unwrap();
-            for m in &crate::store::schema::MIGRATIONS[..4] {
-                (m.apply)(&db).unwrap();
-            }
-            db.open_tree(tree::META)
-                .unwrap()
-                .insert(meta_key::SCHEMA_VERSION, &4u32.to_be_bytes())
-                .unwrap();
-            db.open_tree(tree::MOTION_TESTS)
-                .unwrap()
-                .insert("p01\0k", v4)
-                .unwrap();
-            db.flush().unwrap();
-        }
+        database_at(&path, 4, v4);
         let s = Store::open(&path).unwrap();
         assert_eq!(read_exact(&s), want);
         // a crash before v5 was recorded: the re-run appends nothing
