@@ -154,6 +154,8 @@ struct Prepared {
     decoders: Vec<ArmDecoder>,
     /// Live control's contact gate, against the day's donning check.
     contacts: ContactGate,
+    /// Time between decisions, ms (the window spec's stride).
+    stride_ms: f64,
     description: BTreeMap<Arm, String>,
 }
 
@@ -197,6 +199,7 @@ fn prepare(mut setup: MotionSetup) -> Result<Prepared, MotionRunnerError> {
         engine,
         decoders,
         contacts,
+        stride_ms: spec.stride as f64 * 1000.0 / info.sample_rate_hz,
         description,
     })
 }
@@ -246,8 +249,6 @@ fn run_inner(
     });
     let mut started = false;
     let mut outcome: Option<MotionUpdate> = None;
-    let stride_ms =
-        WindowSpec::for_rate(fs).map_err(|e| e.to_string())?.stride as f64 * 1000.0 / fs;
     let mut held = RestHold::default();
     for ev in rx.iter() {
         match ev {
@@ -264,7 +265,7 @@ fn run_inner(
                 let decisions: Vec<(Arm, Gesture)> = if events.contains(&MotionEvent::Cancelled) {
                     Vec::new()
                 } else {
-                    held.stride(p.contacts.new_bad_per_arm(), stride_ms);
+                    held.stride(p.contacts.new_bad_per_arm(), p.stride_ms);
                     let contacts = &p.contacts;
                     p.decoders
                         .iter_mut()

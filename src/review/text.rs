@@ -56,6 +56,11 @@ pub fn mean_sd(m: Option<MeanSd>, decimals: usize) -> String {
     }
 }
 
+/// A contact hold's "left / right" seconds ("—" where not counted).
+fn held_at_rest(left_s: Option<f64>, right_s: Option<f64>) -> String {
+    format!("{} / {}", dash(left_s, 1), dash(right_s, 1))
+}
+
 /// An arm's accuracy on a day with its class count, or "—" without a model.
 pub fn accuracy_cell(a: Option<&ArmDay>) -> String {
     match a.and_then(|a| Some((a.test_accuracy_pct?, a.vocabulary_size?))) {
@@ -232,11 +237,7 @@ pub fn motion_tests(r: &Review) -> TextTable {
                 format!("{:.1}", m.mean_realtime_accuracy_pct),
                 dash(m.left_resting_rest_pct, 1),
                 dash(m.right_resting_rest_pct, 1),
-                format!(
-                    "{} / {}",
-                    dash(m.contact_rest_left_s, 1),
-                    dash(m.contact_rest_right_s, 1)
-                ),
+                held_at_rest(m.contact_rest_left_s, m.contact_rest_right_s),
             ]
         })
         .collect();
@@ -272,11 +273,7 @@ pub fn trials(r: &Review) -> TextTable {
                 format!("{:.1}", t.time_s),
                 t.mode_switches.to_string(),
                 t.collisions.to_string(),
-                format!(
-                    "{} / {}",
-                    dash(t.contact_rest_left_s, 1),
-                    dash(t.contact_rest_right_s, 1)
-                ),
+                held_at_rest(t.contact_rest_left_s, t.contact_rest_right_s),
                 // last: the reason can be long, and the figures stay in view before it
                 match (&t.ended_by, t.completed) {
                     (Some(e), _) => e.clone(),

@@ -295,11 +295,7 @@ impl Store {
                     c.test_s
                 )));
             }
-            if let Some(v) = c
-                .held_s
-                .iter()
-                .find(|v| !(v.is_finite() && (0.0..=c.test_s).contains(*v)))
-            {
+            if let Some(v) = super::schema::hold_outside(&c.held_s, c.test_s) {
                 return Err(StoreError::Invalid(format!(
                     "motion test: contact_rest.held_s = {v} must be between 0 and the test's \
                      test_s ({})",

@@ -91,9 +91,7 @@ impl Store {
             }
         }
         if let Some(held) = t.contact_rest_s
-            && let Some(v) = held
-                .iter()
-                .find(|v| !(v.is_finite() && (0.0..=t.time_s).contains(*v)))
+            && let Some(v) = super::schema::hold_outside(&held, t.time_s)
         {
             return Err(StoreError::Invalid(format!(
                 "task trial {}: contact_rest_s = {v} must be between 0 and the trial's time_s ({})",
