@@ -121,6 +121,7 @@ fn live_snapshot() -> LiveSnapshot {
         ]),
         decode_us: 900.0,
         contact_new_bad: [0, 0],
+        contact_reference: myoteleop::control::ContactReference::DonningCheck,
         lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
         vote_window: 11,
         assist: myoteleop::autonomy::AssistView {

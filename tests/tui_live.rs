@@ -94,6 +94,7 @@ fn snapshot(safety: SafetyState) -> LiveSnapshot {
         ]),
         decode_us: 850.0,
         contact_new_bad: [0, 0],
+        contact_reference: myoteleop::control::ContactReference::DonningCheck,
         lidar_points: myoteleop::robot::Robot::lidar(&sim).points_world(),
         vote_window: 11,
         assist: myoteleop::autonomy::AssistView {
@@ -272,6 +273,25 @@ fn the_ended_trial_says_how_long_bad_contacts_held_an_arm_at_rest() {
         s.contains("held at rest for bad contacts: left 0.0 s, right 12.4 s"),
         "{s}"
     );
+}
+
+#[test]
+fn a_held_arm_names_what_its_contacts_are_compared_with() {
+    use myoteleop::control::ContactReference;
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = app(dir.path());
+    start_open_door(&mut a);
+    let mut snap = snapshot(SafetyState::Live);
+    snap.contact_new_bad = [0, 3];
+    feed(&mut a, snap.clone());
+    let s = text(&draw(&a, 120, 40));
+    assert!(s.contains("HELD: 3 bad since check"), "{s}");
+    // no check today: the screen says so, and what to do, instead of speaking of a check
+    snap.contact_reference = ContactReference::NoCheck;
+    feed(&mut a, snap);
+    let s = text(&draw(&a, 120, 40));
+    assert!(s.contains("HELD: 3 bad (no check)"), "{s}");
+    assert!(!s.contains("since check"), "{s}");
 }
 
 #[test]

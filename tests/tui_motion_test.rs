@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use chrono::NaiveDate;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-use myoteleop::control::StabilityParams;
+use myoteleop::control::{ContactReference, StabilityParams};
 use myoteleop::gesture::Gesture;
 use myoteleop::learn::motion_test::{
     MotionEvent, MotionItem, MotionPhase, MotionTestConfig, Tally,
@@ -128,6 +128,7 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
                 arm: Arm::Left,
                 decision: Gesture::WristFlexion,
                 new_bad: 1,
+                reference: ContactReference::NoCheck,
                 classes: vec![Gesture::Rest, Gesture::WristFlexion],
                 smoothed: vec![0.1, 0.9],
             },
@@ -136,6 +137,8 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
                 decision: Gesture::Rest,
                 // its contacts went bad: the gate holds it, and the screen says why
                 new_bad: 3,
+                // no donning check today: the screen must not speak of one
+                reference: ContactReference::NoCheck,
                 classes: vec![Gesture::Rest, Gesture::WristExtension],
                 smoothed: vec![0.95, 0.05],
             },
@@ -166,7 +169,9 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
         "(rests)",
         "0.90",
         "0.95",
-        "held at rest: 3 electrodes",
+        // (wrapped in the panel's width)
+        "held at rest: 3 electrodes bad (no donning",
+        "check today) (check the sleeve, or run a donning",
     ] {
         assert!(s.contains(want), "{want} missing:\n{s}");
     }

@@ -14,6 +14,7 @@ use super::args::OutputFormat;
 
 use crate::autonomy::Condition;
 use crate::clock::ManualClock;
+use crate::control::ContactReference;
 use crate::control::MotionSpeeds;
 use crate::learn::{ClassifierChoice, build_classifiers};
 use crate::live::{LiveRunner, LiveSetup, LiveUpdate, TimeBase};
@@ -126,6 +127,8 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
+    // what the runner's contact gate compares with, for the summary's words
+    let reference = ContactReference::of(store.contact_baseline(&a.user, date)?.is_some());
     let autonomy = match (a.autonomy, store.user(&a.user)?) {
         (Some(c), _) => c,
         (None, Some(u)) if u.auto_mode_switching => Condition::AutoMode,
@@ -204,7 +207,10 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
         .flat_map(|h| ["left", "right"].into_iter().zip(*h))
         .filter(|(_, s)| *s > 0.0)
         .map(|(arm, s)| {
-            format!(", {arm} arm held at rest {s:.1} s (electrodes bad since the donning check)")
+            format!(
+                ", {arm} arm held at rest {s:.1} s (electrodes {})",
+                reference.bad_electrodes()
+            )
         })
         .collect();
     match a.format {

@@ -11,6 +11,7 @@ use clap::Args;
 use super::args::OutputFormat;
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
+use crate::control::ContactReference;
 use crate::learn::motion_test::{describe_contact_rest, describe_resting};
 use crate::learn::{ClassifierChoice, MotionTestConfig, build_classifiers};
 use crate::paths::DataPaths;
@@ -106,6 +107,8 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
+    // what the runner's contact gate compares with, for the table's words
+    let reference = ContactReference::of(store.contact_baseline(&a.user, date)?.is_some());
     let mut sleeves = crate::signal::sim::day_config(a.seed, date, a.mains);
     sleeves.donning = sleeves
         .donning
@@ -180,7 +183,7 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
                     a.impedance_factor
                 );
             }
-            print!("{}", table(&record))
+            print!("{}", table(&record, Some(reference)))
         }
     }
     Ok(())
@@ -191,7 +194,7 @@ fn secs(ms: Option<f64>) -> String {
 }
 
 /// The record as a table with totals.
-pub fn table(r: &MotionTestRecord) -> String {
+pub fn table(r: &MotionTestRecord, reference: Option<ContactReference>) -> String {
     let mut s = format!(
         "motion test of {} on {}: timeout {:.1} s, {} correct decisions complete a gesture\n",
         r.user,
@@ -230,7 +233,9 @@ pub fn table(r: &MotionTestRecord) -> String {
     ));
     let lines = [
         describe_resting(&r.resting_accuracy()),
-        r.contact_rest.as_ref().and_then(describe_contact_rest),
+        r.contact_rest
+            .as_ref()
+            .and_then(|c| describe_contact_rest(c, reference)),
     ];
     for line in lines.into_iter().flatten() {
         s.push_str(&line);

@@ -15,11 +15,58 @@ use crate::signal::{Arm, CHANNELS_PER_ARM};
 /// Electrodes of one arm that may be newly bad before the arm is doubtful.
 pub const MAX_NEW_BAD_PER_ARM: usize = 1;
 
+/// What the gate compares an arm's contacts with, so that a screen names it truly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactReference {
+    /// The day's last donning check: electrodes bad now that were good then count.
+    DonningCheck,
+    /// No donning check that day: every bad electrode counts.
+    NoCheck,
+}
+
+impl ContactReference {
+    /// The reference of a gate built with or without a day's check.
+    pub fn of(checked: bool) -> ContactReference {
+        if checked {
+            ContactReference::DonningCheck
+        } else {
+            ContactReference::NoCheck
+        }
+    }
+
+    /// Which electrodes the gate counts, after "N electrodes": `bad since the donning check`.
+    pub fn bad_electrodes(self) -> &'static str {
+        match self {
+            ContactReference::DonningCheck => "bad since the donning check",
+            ContactReference::NoCheck => "bad (no donning check today)",
+        }
+    }
+
+    /// The same in a narrow panel, after "N": `bad since check`.
+    pub fn bad_electrodes_short(self) -> &'static str {
+        match self {
+            ContactReference::DonningCheck => "bad since check",
+            ContactReference::NoCheck => "bad (no check)",
+        }
+    }
+
+    /// What the clinician can do about a hold, for one sleeve or both.
+    pub fn advice(self, sleeves: usize) -> &'static str {
+        match (self, sleeves > 1) {
+            (ContactReference::DonningCheck, false) => "check the sleeve",
+            (ContactReference::DonningCheck, true) => "check the sleeves",
+            (ContactReference::NoCheck, false) => "check the sleeve, or run a donning check",
+            (ContactReference::NoCheck, true) => "check the sleeves, or run a donning check",
+        }
+    }
+}
+
 /// Tracks each arm's electrodes against the day's baseline.
 #[derive(Debug, Clone)]
 pub struct ContactGate {
     /// Bad at the donning check (all false without one).
     baseline_bad: Vec<bool>,
+    reference: ContactReference,
     /// Per arm, the electrodes bad now that were not at the check.
     new_bad: [usize; 2],
     /// Whether any verdict has arrived yet.
@@ -37,9 +84,15 @@ impl ContactGate {
         }
         ContactGate {
             baseline_bad,
+            reference: ContactReference::of(baseline.is_some()),
             new_bad: [0; 2],
             judged: false,
         }
+    }
+
+    /// What the contacts are compared with.
+    pub fn reference(&self) -> ContactReference {
+        self.reference
     }
 
     /// The latest verdicts (256, left arm first). A short list counts its missing electrodes
@@ -134,6 +187,11 @@ mod tests {
     fn electrodes_bad_since_the_check_make_their_arm_doubtful() {
         // two right-arm electrodes were already bad at the check: accepted
         let mut g = ContactGate::new(Some(&verdicts(&[130, 140])));
+        assert_eq!(g.reference(), ContactReference::DonningCheck);
+        assert_eq!(
+            g.reference().bad_electrodes(),
+            "bad since the donning check"
+        );
         assert!(g.doubtful(Arm::Left), "unknown contacts are doubt");
         g.update(&verdicts(&[130, 140]));
         assert!(!g.doubtful(Arm::Left) && !g.doubtful(Arm::Right));
@@ -185,6 +243,10 @@ mod tests {
     #[test]
     fn without_a_check_any_bad_electrodes_count_and_a_short_list_is_doubt() {
         let mut g = ContactGate::new(None);
+        // the screens must not speak of a check that was not made
+        assert_eq!(g.reference(), ContactReference::NoCheck);
+        assert!(!g.reference().bad_electrodes().contains("since"));
+        assert!(g.reference().advice(1).contains("run a donning check"));
         g.update(&verdicts(&[200, 201, 202, 203]));
         assert!(g.doubtful(Arm::Right));
         g.update(&[ContactVerdict::Ok; 10]);

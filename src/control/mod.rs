@@ -10,7 +10,7 @@ pub mod modes;
 pub mod speeds;
 pub mod stability;
 
-pub use contact::{ContactGate, RestHold};
+pub use contact::{ContactGate, ContactReference, RestHold};
 pub use controller::{
     CommandSlot, ControlOutput, Controller, ControllerError, Operator, SafetyState, StopReason,
     SwitchSource, SwitchStats,

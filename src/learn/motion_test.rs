@@ -35,6 +35,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::control::ContactReference;
 use crate::gesture::Gesture;
 use crate::signal::Arm;
 use crate::store::{ContactRest, GestureMotionResult};
@@ -45,8 +46,12 @@ pub const RESTING_ARM_PASS: f64 = 0.85;
 
 /// How long the contact gate held arms at Rest during a test, e.g. `the contact gate held at
 /// rest the right arm for 12.4 s of the 96.0 s test: more of its electrodes are bad than at the
-/// donning check (check the sleeve)`; `None` when it held neither arm.
-pub fn describe_contact_rest(c: &ContactRest) -> Option<String> {
+/// donning check (check the sleeve)`; `None` when it held neither arm. `reference`: what the
+/// gate compared the contacts with, when known (a stored test does not keep it).
+pub fn describe_contact_rest(
+    c: &ContactRest,
+    reference: Option<ContactReference>,
+) -> Option<String> {
     let held: Vec<String> = Arm::BOTH
         .iter()
         .zip(c.held_s)
@@ -56,14 +61,22 @@ pub fn describe_contact_rest(c: &ContactRest) -> Option<String> {
     if held.is_empty() {
         return None;
     }
-    let one = held.len() == 1;
+    let their = if held.len() == 1 { "its" } else { "their" };
+    let why = match reference {
+        Some(ContactReference::DonningCheck) => {
+            format!("more of {their} electrodes are bad than at the donning check")
+        }
+        Some(ContactReference::NoCheck) => {
+            format!("{their} electrodes are bad and there was no donning check that day")
+        }
+        None => format!("more of {their} electrodes are bad than the contact gate allows"),
+    };
+    let advice = reference.unwrap_or(ContactReference::DonningCheck);
     Some(format!(
-        "the contact gate held at rest {} of the {:.1} s test: more of {} electrodes are bad than \
-         at the donning check (check the {})",
+        "the contact gate held at rest {} of the {:.1} s test: {why} ({})",
         held.join(" and "),
         c.test_s,
-        if one { "its" } else { "their" },
-        if one { "sleeve" } else { "sleeves" }
+        advice.advice(held.len())
     ))
 }
 
@@ -503,17 +516,30 @@ mod tests {
             held_s,
             test_s: 96.0,
         };
-        assert_eq!(describe_contact_rest(&c([0.0, 0.0])), None);
+        let checked = Some(ContactReference::DonningCheck);
+        assert_eq!(describe_contact_rest(&c([0.0, 0.0]), checked), None);
         assert_eq!(
-            describe_contact_rest(&c([0.0, 12.4])).unwrap(),
+            describe_contact_rest(&c([0.0, 12.4]), checked).unwrap(),
             "the contact gate held at rest the right arm for 12.4 s of the 96.0 s test: more of \
              its electrodes are bad than at the donning check (check the sleeve)"
         );
         assert_eq!(
-            describe_contact_rest(&c([3.0, 12.4])).unwrap(),
+            describe_contact_rest(&c([3.0, 12.4]), checked).unwrap(),
             "the contact gate held at rest the left arm for 3.0 s and the right arm for 12.4 s \
              of the 96.0 s test: more of their electrodes are bad than at the donning check \
              (check the sleeves)"
+        );
+        // with no check that day, no check is spoken of as if made
+        assert_eq!(
+            describe_contact_rest(&c([0.0, 12.4]), Some(ContactReference::NoCheck)).unwrap(),
+            "the contact gate held at rest the right arm for 12.4 s of the 96.0 s test: its \
+             electrodes are bad and there was no donning check that day (check the sleeve, or \
+             run a donning check)"
+        );
+        assert_eq!(
+            describe_contact_rest(&c([0.0, 12.4]), None).unwrap(),
+            "the contact gate held at rest the right arm for 12.4 s of the 96.0 s test: more of \
+             its electrodes are bad than the contact gate allows (check the sleeve)"
         );
     }
 

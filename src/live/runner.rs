@@ -18,8 +18,8 @@ use crate::autonomy::modeswitch::{
 use crate::autonomy::{Condition, GuardHold, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
-    ArmDecision, ContactGate, ControlOutput, Controller, Decoder, MotionSpeeds, Operator, RestHold,
-    SwitchSource,
+    ArmDecision, ContactGate, ContactReference, ControlOutput, Controller, Decoder, MotionSpeeds,
+    Operator, RestHold, SwitchSource,
 };
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
@@ -415,6 +415,7 @@ fn run_inner(
         .contact_baseline(&p.user.id, p.setup.date)
         .map_err(|e| e.to_string())?;
     let contacts = ContactGate::new(baseline.as_deref());
+    let contact_reference = contacts.reference();
     let decoder_thread = spawn_decoder(decoder, contacts, acq_rx, dec_tx, fs, window_ms)
         .map_err(|e| e.to_string())?;
 
@@ -685,6 +686,7 @@ fn run_inner(
                     assist: &assist,
                     no_progress_s,
                     command: current.as_ref(),
+                    contact_reference,
                 },
             );
             listening = listening && sink(LiveUpdate::Snapshot(Box::new(snap)));
@@ -756,6 +758,7 @@ struct SnapshotOf<'a> {
     no_progress_s: f64,
     /// The user's command in its slot.
     command: Option<&'a JointCommand>,
+    contact_reference: ContactReference,
 }
 
 fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
@@ -769,6 +772,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         assist,
         no_progress_s,
         command,
+        contact_reference,
     } = *of;
     let c = &p.controller;
     let stats = c.stats();
@@ -822,6 +826,7 @@ fn snapshot(p: &Prepared, of: &SnapshotOf) -> LiveSnapshot {
         cameras,
         decode_us: last.as_ref().map_or(0.0, |s| s.decode_us),
         contact_new_bad: last.as_ref().map_or([0; 2], |s| s.new_bad),
+        contact_reference,
         lidar_points: p.robot.lidar().points_world(),
         vote_window: p.user.stability.vote_window,
         assist: assist.view(),

@@ -1,7 +1,7 @@
 //! What the live screen shows, sent by the control thread: plain data, cheap to clone.
 
 use crate::autonomy::AssistView;
-use crate::control::{Binding, CommandSlot, Mode, SafetyState};
+use crate::control::{Binding, CommandSlot, ContactReference, Mode, SafetyState};
 use crate::gesture::Gesture;
 use crate::robot::drawing::Footprint;
 use crate::robot::{DepthImage, LinkPoses, RobotState};
@@ -51,6 +51,8 @@ pub struct LiveSnapshot {
     /// Per arm (left, right), electrodes bad since the day's donning check; above
     /// `control::contact::MAX_NEW_BAD_PER_ARM` the arm's decisions are forced to Rest.
     pub contact_new_bad: [usize; 2],
+    /// What `contact_new_bad` counts against: the day's donning check, or none that day.
+    pub contact_reference: ContactReference,
     /// The shared autonomy's state (condition, the collision monitor's verdict).
     pub assist: AssistView,
     /// Commanded time since the robot last moved, s ([`crate::live::stall`]); from

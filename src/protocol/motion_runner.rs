@@ -17,7 +17,7 @@ use std::sync::mpsc::{self, Receiver};
 use chrono::NaiveDate;
 
 use crate::clock::Clock;
-use crate::control::{ArmDecoder, ContactGate, RestHold};
+use crate::control::{ArmDecoder, ContactGate, ContactReference, RestHold};
 use crate::gesture::Gesture;
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::learn::motion_test::{
@@ -62,9 +62,11 @@ pub enum MotionCommand {
 pub struct ArmLive {
     pub arm: Arm,
     pub decision: Gesture,
-    /// Electrodes bad since the day's donning check; over the contact gate's limit the arm's
-    /// decisions are held at Rest ([`ContactGate::over_limit`]).
+    /// Electrodes bad since the day's donning check (any bad, with no check: `reference`);
+    /// over the contact gate's limit the arm's decisions are held at Rest
+    /// ([`ContactGate::over_limit`]).
     pub new_bad: usize,
+    pub reference: ContactReference,
     pub classes: Vec<Gesture>,
     /// The filter's smoothed probabilities, one per class.
     pub smoothed: Vec<f32>,
@@ -316,6 +318,7 @@ fn run_inner(
                             arm: d.arm(),
                             decision: *g,
                             new_bad: p.contacts.new_bad(d.arm()),
+                            reference: p.contacts.reference(),
                             classes: d.classes().to_vec(),
                             smoothed: d.smoothed().to_vec(),
                         })

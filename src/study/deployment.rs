@@ -42,6 +42,7 @@ use super::wear::Wear;
 use super::workload::{Experience, Load, answer};
 use crate::autonomy::navigate::home_map_dir;
 use crate::clock::{ManualClock, ScaledClock};
+use crate::control::ContactReference;
 use crate::control::MotionSpeeds;
 use crate::gesture::Gesture;
 use crate::learn::dataset::{is_training_session, training_trials};
@@ -580,11 +581,12 @@ impl Study<'_> {
             })
             .collect();
         // the test decodes through live control's contact gate: a hold is why it scored low
+        let checked = self.store.contact_baseline(&self.cfg.user, date)?.is_some();
         let held_note = cal
             .check
             .contact_rest
             .as_ref()
-            .and_then(describe_contact_rest)
+            .and_then(|c| describe_contact_rest(c, Some(ContactReference::of(checked))))
             .map_or(String::new(), |d| format!("; {d}"));
         // the researcher re-checks the contacts at rest before re-collecting
         let recheck = self.contact_check(date)?;

@@ -353,8 +353,10 @@ impl MotionTestScreen {
                 // the decision is Rest because of the sleeve, not the participant
                 lines.push(Line::styled(
                     format!(
-                        "  held at rest: {} electrodes bad since the donning check (check the sleeve)",
-                        a.new_bad
+                        "  held at rest: {} electrodes {} ({})",
+                        a.new_bad,
+                        a.reference.bad_electrodes(),
+                        a.reference.advice(1)
                     ),
                     theme::warn(),
                 ));
@@ -413,7 +415,10 @@ impl MotionTestScreen {
                 };
                 lines.push(Line::styled(line, style));
             }
-            if let Some(line) = rec.contact_rest.as_ref().and_then(describe_contact_rest) {
+            // the gate's reference, from the test's live updates
+            let reference = self.arms.first().map(|a| a.reference);
+            let described = rec.contact_rest.as_ref();
+            if let Some(line) = described.and_then(|c| describe_contact_rest(c, reference)) {
                 lines.push(Line::styled(line, theme::warn()));
             }
         }

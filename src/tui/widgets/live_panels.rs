@@ -104,21 +104,27 @@ pub fn hand_lines(snap: &LiveSnapshot) -> Vec<Line<'static>> {
             Span::styled(format!("{:<5} ", a.arm.name()), theme::title()),
             Span::styled(format!("{:<16}", a.gesture.name()), style),
         ]));
-        lines.push(Line::from(vec![
-            Span::raw("      "),
-            Span::styled(fill, theme::bar_fill()),
-            Span::styled(empty, theme::bar_empty()),
-            Span::raw(format!(
-                " {:.2}  votes {}/{}",
-                a.confidence, a.votes, snap.vote_window
-            )),
-        ]));
         let new_bad = snap.contact_new_bad[a.arm.index()];
         if crate::control::ContactGate::over_limit(new_bad) {
+            // a held arm's confidence is the gate's 0, not the model's: say why instead, in
+            // the panel's one line (the full wording is in the trial's summary and the help)
             lines.push(Line::styled(
-                format!("      {new_bad} electrodes bad since the donning check: rest enforced"),
+                format!(
+                    "  HELD: {new_bad} {}",
+                    snap.contact_reference.bad_electrodes_short()
+                ),
                 theme::bad(),
             ));
+        } else {
+            lines.push(Line::from(vec![
+                Span::raw("      "),
+                Span::styled(fill, theme::bar_fill()),
+                Span::styled(empty, theme::bar_empty()),
+                Span::raw(format!(
+                    " {:.2}  votes {}/{}",
+                    a.confidence, a.votes, snap.vote_window
+                )),
+            ]));
         }
     }
     lines
