@@ -183,6 +183,7 @@ fn feed(a: &mut App, s: LiveSnapshot) {
     a.update(AppEvent::Live(LiveUpdate::Started {
         task: "open-door".into(),
         classifier: BTreeMap::new(),
+        contact_reference: myoteleop::control::ContactReference::DonningCheck,
     }));
     a.update(AppEvent::Live(LiveUpdate::Snapshot(Box::new(s))));
 }

@@ -111,6 +111,8 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
         items: vec![FLEX],
         config: MotionTestConfig::default(),
         classifier: BTreeMap::new(),
+        // no donning check today: the screen must not speak of one
+        contact_reference: ContactReference::NoCheck,
     }));
     a.update(AppEvent::Motion(MotionUpdate::Engine {
         event: MotionEvent::MotionStarted {
@@ -128,7 +130,6 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
                 arm: Arm::Left,
                 decision: Gesture::WristFlexion,
                 new_bad: 1,
-                reference: ContactReference::NoCheck,
                 classes: vec![Gesture::Rest, Gesture::WristFlexion],
                 smoothed: vec![0.1, 0.9],
             },
@@ -137,8 +138,6 @@ fn the_screen_shows_the_cue_live_decisions_progress_and_the_results() {
                 decision: Gesture::Rest,
                 // its contacts went bad: the gate holds it, and the screen says why
                 new_bad: 3,
-                // no donning check today: the screen must not speak of one
-                reference: ContactReference::NoCheck,
                 classes: vec![Gesture::Rest, Gesture::WristExtension],
                 smoothed: vec![0.95, 0.05],
             },
@@ -234,6 +233,7 @@ fn esc_cancels_a_running_test_and_a_second_esc_goes_back() {
         items: vec![FLEX],
         config: MotionTestConfig::default(),
         classifier: BTreeMap::new(),
+        contact_reference: ContactReference::DonningCheck,
     }));
     a.update(AppEvent::Motion(MotionUpdate::Engine {
         event: MotionEvent::Prepare {

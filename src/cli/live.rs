@@ -14,8 +14,7 @@ use super::args::OutputFormat;
 
 use crate::autonomy::Condition;
 use crate::clock::ManualClock;
-use crate::control::ContactReference;
-use crate::control::MotionSpeeds;
+use crate::control::{ContactReference, MotionSpeeds};
 use crate::learn::{ClassifierChoice, build_classifiers};
 use crate::live::{LiveRunner, LiveSetup, LiveUpdate, TimeBase};
 use crate::paths::DataPaths;
@@ -127,8 +126,6 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
-    // what the runner's contact gate compares with, for the summary's words
-    let reference = ContactReference::of(store.contact_baseline(&a.user, date)?.is_some());
     let autonomy = match (a.autonomy, store.user(&a.user)?) {
         (Some(c), _) => c,
         (None, Some(u)) if u.auto_mode_switching => Condition::AutoMode,
@@ -166,14 +163,21 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
             cameras: None,
         },
         move |u| match u {
-            LiveUpdate::Ended(..) | LiveUpdate::Failed(_) => tx.send(u).is_ok(),
+            LiveUpdate::Started { .. } | LiveUpdate::Ended(..) | LiveUpdate::Failed(_) => {
+                tx.send(u).is_ok()
+            }
             _ => true,
         },
     )?;
     let mut outcome: anyhow::Result<Box<TaskTrialRecord>> =
         Err(anyhow::anyhow!("the live session ended without a trial"));
+    // what the runner's contact gate compares with, for the summary's words
+    let mut reference = None;
     for u in rx.iter() {
         match u {
+            LiveUpdate::Started {
+                contact_reference, ..
+            } => reference = Some(contact_reference),
             LiveUpdate::Ended(r, _) => outcome = Ok(r),
             LiveUpdate::Failed(e) => outcome = Err(anyhow::anyhow!(e)),
             _ => {}
@@ -209,7 +213,7 @@ pub fn run(a: &LiveArgs, paths: &DataPaths) -> anyhow::Result<()> {
         .map(|(arm, s)| {
             format!(
                 ", {arm} arm held at rest {s:.1} s (electrodes {})",
-                reference.bad_electrodes()
+                reference.map_or("bad", ContactReference::bad_electrodes)
             )
         })
         .collect();

@@ -107,8 +107,6 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let store = Store::open(&paths.db)?;
     let date = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
     let classifiers = build_classifiers(a.classifier, &store, &a.user, date)?;
-    // what the runner's contact gate compares with, for the table's words
-    let reference = ContactReference::of(store.contact_baseline(&a.user, date)?.is_some());
     let mut sleeves = crate::signal::sim::day_config(a.seed, date, a.mains);
     sleeves.donning = sleeves
         .donning
@@ -152,8 +150,13 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
         },
     )?;
     let mut outcome = Err(anyhow::anyhow!("the motion test ended without a result"));
+    // what the runner's contact gate compares with, for the table's words
+    let mut reference = None;
     for u in rx.iter() {
         match u {
+            MotionUpdate::Started {
+                contact_reference, ..
+            } => reference = Some(contact_reference),
             MotionUpdate::Ended { record } => outcome = Ok(record),
             MotionUpdate::Failed(e) => outcome = Err(anyhow::anyhow!(e)),
             MotionUpdate::Cancelled { .. } => {
@@ -161,9 +164,7 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
                     "the motion test was cancelled; nothing stored"
                 ))
             }
-            MotionUpdate::Started { .. }
-            | MotionUpdate::Engine { .. }
-            | MotionUpdate::Live { .. } => {}
+            MotionUpdate::Engine { .. } | MotionUpdate::Live { .. } => {}
         }
     }
     runner.join();
@@ -183,7 +184,7 @@ pub fn run(a: &MotionTestArgs, paths: &DataPaths) -> anyhow::Result<()> {
                     a.impedance_factor
                 );
             }
-            print!("{}", table(&record, Some(reference)))
+            print!("{}", table(&record, reference))
         }
     }
     Ok(())

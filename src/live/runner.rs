@@ -95,6 +95,8 @@ pub enum LiveUpdate {
     Started {
         task: String,
         classifier: BTreeMap<Arm, String>,
+        /// What the trial's contact gate compares the contacts with.
+        contact_reference: ContactReference,
     },
     Snapshot(Box<LiveSnapshot>),
     Control(ControlOutput),
@@ -391,9 +393,18 @@ fn run_inner(
     let spec = WindowSpec::for_rate(fs).map_err(|e| e.to_string())?;
     let window_ms = spec.length as f64 * 1000.0 / fs;
     let task_id = p.setup.task.id;
+    // the day's donning check is the contacts' baseline (none: every electrode must be ok)
+    let baseline = p
+        .setup
+        .store
+        .contact_baseline(&p.user.id, p.setup.date)
+        .map_err(|e| e.to_string())?;
+    let contacts = ContactGate::new(baseline.as_deref());
+    let contact_reference = contacts.reference();
     sink(LiveUpdate::Started {
         task: task_id.name().to_string(),
         classifier: p.description.clone(),
+        contact_reference,
     });
 
     let closed_loop = p.setup.pilot.is_some();
@@ -408,14 +419,6 @@ fn run_inner(
     )
     .map_err(|e| e.to_string())?;
     let decoder = p.decoder.take().ok_or("the decoder was already started")?;
-    // the day's donning check is the contacts' baseline (none: every electrode must be ok)
-    let baseline = p
-        .setup
-        .store
-        .contact_baseline(&p.user.id, p.setup.date)
-        .map_err(|e| e.to_string())?;
-    let contacts = ContactGate::new(baseline.as_deref());
-    let contact_reference = contacts.reference();
     let decoder_thread = spawn_decoder(decoder, contacts, acq_rx, dec_tx, fs, window_ms)
         .map_err(|e| e.to_string())?;
 

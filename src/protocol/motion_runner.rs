@@ -62,11 +62,10 @@ pub enum MotionCommand {
 pub struct ArmLive {
     pub arm: Arm,
     pub decision: Gesture,
-    /// Electrodes bad since the day's donning check (any bad, with no check: `reference`);
-    /// over the contact gate's limit the arm's decisions are held at Rest
+    /// Electrodes bad since the day's donning check (any bad, with no check: `Started`'s
+    /// `contact_reference`); over the contact gate's limit the arm's decisions are held at Rest
     /// ([`ContactGate::over_limit`]).
     pub new_bad: usize,
-    pub reference: ContactReference,
     pub classes: Vec<Gesture>,
     /// The filter's smoothed probabilities, one per class.
     pub smoothed: Vec<f32>,
@@ -79,6 +78,8 @@ pub enum MotionUpdate {
         items: Vec<MotionItem>,
         config: MotionTestConfig,
         classifier: BTreeMap<Arm, String>,
+        /// What the test's contact gate compares the contacts with.
+        contact_reference: ContactReference,
     },
     Engine {
         event: MotionEvent,
@@ -232,6 +233,7 @@ fn run_inner(
         items: p.engine.items().to_vec(),
         config: *p.engine.config(),
         classifier: p.description.clone(),
+        contact_reference: p.contacts.reference(),
     });
     let (tx, rx) = mpsc::sync_channel::<AcquisitionEvent>(queue_capacity(p.setup.sim.is_some()));
     let source = std::mem::replace(&mut p.setup.source, Box::new(crate::signal::raw::NoSource));
@@ -318,7 +320,6 @@ fn run_inner(
                             arm: d.arm(),
                             decision: *g,
                             new_bad: p.contacts.new_bad(d.arm()),
-                            reference: p.contacts.reference(),
                             classes: d.classes().to_vec(),
                             smoothed: d.smoothed().to_vec(),
                         })

@@ -107,8 +107,9 @@ pub struct MotionTestRecord {
     pub contact_rest: Option<ContactRest>,
 }
 
-/// Per arm, the seconds of a Motion Test its decisions were held at Rest because more of its
-/// electrodes were bad than at the day's donning check ([`crate::control::RestHold`]).
+/// Per arm, the seconds of a Motion Test its decisions were held at Rest because the contact
+/// gate judged its electrodes bad ([`crate::control::ContactGate`], timed by
+/// [`crate::control::RestHold`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactRest {
     /// Left arm first.

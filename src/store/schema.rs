@@ -225,7 +225,6 @@ pub const TREES: &[TreeSpec] = &[
 
 const SEP: u8 = 0;
 
-/// Rejects dates whose `YYYY-MM-DD` form would not sort (years outside 0000–9999).
 /// The first of a contact hold's per-arm seconds that is not a time within `0..=session_s`
 /// (a hold cannot outlast its session).
 pub fn hold_outside(held_s: &[f64; 2], session_s: f64) -> Option<f64> {
@@ -235,6 +234,7 @@ pub fn hold_outside(held_s: &[f64; 2], session_s: f64) -> Option<f64> {
         .find(|v| !(v.is_finite() && (0.0..=session_s).contains(v)))
 }
 
+/// Rejects dates whose `YYYY-MM-DD` form would not sort (years outside 0000–9999).
 pub fn check_date(date: NaiveDate) -> Result<(), StoreError> {
     if (0..=9999).contains(&date.year()) {
         Ok(())

@@ -42,8 +42,7 @@ use super::wear::Wear;
 use super::workload::{Experience, Load, answer};
 use crate::autonomy::navigate::home_map_dir;
 use crate::clock::{ManualClock, ScaledClock};
-use crate::control::ContactReference;
-use crate::control::MotionSpeeds;
+use crate::control::{ContactReference, MotionSpeeds};
 use crate::gesture::Gesture;
 use crate::learn::dataset::{is_training_session, training_trials};
 use crate::learn::job::{ArmReport, DayReport, TrainRequest, run_training};
@@ -313,10 +312,6 @@ struct Calibration {
 /// paper's left hand: 90.9 ± 5.3 %), so ten is two spreads, a model that learnt something wrong.
 pub const REJECT_RETRAINED_BELOW: f64 = 0.10;
 
-/// How far `new`'s held-out accuracy is below `old`'s, when it is too far to accept it: what
-/// the clinician sees on the training screen before accepting a model (a recalibration's
-/// targeted session holds the day's last trials of its gestures, so its rest trials can all be
-/// held out and a model trained without them read the re-placed sleeve's rest as a motion).
 /// The arms the test's contact gate held for at least [`RECALIBRATE_AFTER_HOLD_S`] (tests
 /// stored before the gate was applied have none).
 fn held_arms(check: &MotionTestRecord) -> Vec<Arm> {
@@ -329,6 +324,10 @@ fn held_arms(check: &MotionTestRecord) -> Vec<Arm> {
         .collect()
 }
 
+/// How far `new`'s held-out accuracy is below `old`'s, when it is too far to accept it: what
+/// the clinician sees on the training screen before accepting a model (a recalibration's
+/// targeted session holds the day's last trials of its gestures, so its rest trials can all be
+/// held out and a model trained without them read the re-placed sleeve's rest as a motion).
 fn rejects(new: &ArmReport, old: &ArmReport) -> Option<f64> {
     let drop = f64::from(old.metrics.test_accuracy) - f64::from(new.metrics.test_accuracy);
     (drop > REJECT_RETRAINED_BELOW).then_some(drop)

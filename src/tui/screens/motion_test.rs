@@ -13,7 +13,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph, Wrap};
 
 use crate::clock::{Clock, ScaledClock, SystemClock};
-use crate::control::ContactGate;
+use crate::control::{ContactGate, ContactReference};
 use crate::gesture::Gesture;
 use crate::learn::motion_test::{
     MotionEvent, MotionItem, MotionPhase, MotionTestConfig, RESTING_ARM_PASS, Tally,
@@ -61,6 +61,8 @@ pub struct MotionTestScreen {
     phase: MotionPhase,
     tally: Tally,
     arms: Vec<ArmLive>,
+    /// What the test's contact gate compares with (from the runner's start).
+    contact_reference: Option<ContactReference>,
     now_ms: f64,
     results: Vec<GestureMotionResult>,
     runner: Option<MotionRunner>,
@@ -87,6 +89,7 @@ impl Default for MotionTestScreen {
             phase: MotionPhase::Ready,
             tally: Tally::default(),
             arms: Vec::new(),
+            contact_reference: None,
             now_ms: 0.0,
             results: Vec::new(),
             runner: None,
@@ -193,9 +196,15 @@ impl MotionTestScreen {
     /// An update of the runner.
     pub fn on_update(&mut self, u: MotionUpdate) {
         match u {
-            MotionUpdate::Started { items, config, .. } => {
+            MotionUpdate::Started {
+                items,
+                config,
+                contact_reference,
+                ..
+            } => {
                 self.items = items;
                 self.config = config;
+                self.contact_reference = Some(contact_reference);
                 self.stage = Stage::Running;
             }
             MotionUpdate::Engine { event, now_ms } => {
@@ -334,6 +343,12 @@ impl MotionTestScreen {
         let mut lines = Vec::new();
         for a in &self.arms {
             let tested = self.current.is_some_and(|(_, i)| i.arm == a.arm);
+            // live updates follow the start, which named the gate's reference
+            let (bad, advice) = self
+                .contact_reference
+                .map_or(("bad", "check the sleeve"), |r| {
+                    (r.bad_electrodes(), r.advice(1))
+                });
             lines.push(Line::from(vec![
                 Span::styled(format!("{:<5} ", a.arm.name()), theme::title()),
                 Span::styled(
@@ -352,12 +367,7 @@ impl MotionTestScreen {
             if ContactGate::over_limit(a.new_bad) {
                 // the decision is Rest because of the sleeve, not the participant
                 lines.push(Line::styled(
-                    format!(
-                        "  held at rest: {} electrodes {} ({})",
-                        a.new_bad,
-                        a.reference.bad_electrodes(),
-                        a.reference.advice(1)
-                    ),
+                    format!("  held at rest: {} electrodes {bad} ({advice})", a.new_bad),
                     theme::warn(),
                 ));
             }
@@ -415,9 +425,8 @@ impl MotionTestScreen {
                 };
                 lines.push(Line::styled(line, style));
             }
-            // the gate's reference, from the test's live updates
-            let reference = self.arms.first().map(|a| a.reference);
             let described = rec.contact_rest.as_ref();
+            let reference = self.contact_reference;
             if let Some(line) = described.and_then(|c| describe_contact_rest(c, reference)) {
                 lines.push(Line::styled(line, theme::warn()));
             }
