@@ -243,29 +243,29 @@ fn trials_need_a_session_in_progress() {
 fn a_new_database_is_the_current_version_and_a_newer_one_is_refused() {
     let (_d, path, s) = temp_store();
     drop(s);
-    assert_eq!(SCHEMA_VERSION, 5);
+    assert_eq!(SCHEMA_VERSION, 6);
     {
         let db = raw_sled(&path);
         let meta = db.open_tree("meta").unwrap();
         assert_eq!(
             meta.get("schema_version").unwrap().unwrap().as_ref(),
-            5u32.to_be_bytes()
+            6u32.to_be_bytes()
         );
-        meta.insert("schema_version", &6u32.to_be_bytes()).unwrap();
+        meta.insert("schema_version", &7u32.to_be_bytes()).unwrap();
         db.flush().unwrap();
     }
     let e = Store::open(&path).unwrap_err();
     assert!(matches!(
         e,
         StoreError::NewerSchema {
-            found: 6,
-            supported: 5,
+            found: 7,
+            supported: 6,
             ..
         }
     ));
     let msg = e.to_string();
     assert!(
-        msg.contains("database schema v6 is newer than this myoteleop (v5); upgrade myoteleop"),
+        msg.contains("database schema v7 is newer than this myoteleop (v6); upgrade myoteleop"),
         "{msg}"
     );
     assert!(msg.contains(&path.display().to_string()), "{msg}");

@@ -1,5 +1,5 @@
 //! Models in the store: ids, listing without weights, weights back byte for byte, activation
-//! and rollback, and clear errors for what does not exist.
+//! and rollback with their log, and clear errors for what does not exist.
 
 #[path = "common/store_fixtures.rs"]
 mod fixtures;
@@ -8,7 +8,8 @@ use fixtures::*;
 use myoteleop::gesture::Gesture;
 use myoteleop::signal::Arm;
 use myoteleop::store::{
-    ModelMetrics, ModelRecord, Normalisation, NormalisationSource, Store, StoreError, TrainingScope,
+    ModelActivation, ModelMetrics, ModelRecord, Normalisation, NormalisationSource, Store,
+    StoreError, TrainingScope,
 };
 
 fn record(user: &str, arm: Arm, day: u32, acc: f32) -> ModelRecord {
@@ -67,19 +68,49 @@ fn models_round_trip_and_an_earlier_one_can_be_reactivated() {
     assert_eq!(weights, w1);
     assert!(s.model("p01", Arm::Right, a).unwrap().is_none());
 
-    assert_eq!(s.set_active_model("p01", Arm::Left, b).unwrap(), None);
-    assert_eq!(s.set_active_model("p01", Arm::Left, a).unwrap(), Some(b));
-    s.set_active_model("p01", Arm::Right, c).unwrap();
+    let day2 = date(2025, 3, 2);
+    assert_eq!(s.set_active_model("p01", Arm::Left, b, day2).unwrap(), None);
+    assert_eq!(
+        s.set_active_model("p01", Arm::Left, a, day2).unwrap(),
+        Some(b)
+    );
+    s.set_active_model("p01", Arm::Right, c, date(2025, 3, 3))
+        .unwrap();
     let active = s.active_models("p01").unwrap();
     assert_eq!(active[&Arm::Left].0.id, a);
     assert_eq!(active[&Arm::Left].1, w1);
     assert_eq!(active[&Arm::Right].0.id, c);
 
-    // Durable across a reopen.
+    // Durable across a reopen, with the log of which model decoded on which day.
     drop(s);
     let s = Store::open(&path).unwrap();
     assert_eq!(s.user("p01").unwrap().unwrap().active_model[&Arm::Left], a);
     assert_eq!(s.models("p01", None).unwrap().len(), 3);
+    let log = s.model_activations("p01", None).unwrap();
+    let brief = |l: &[ModelActivation]| -> Vec<_> {
+        l.iter()
+            .map(|e| (e.date.to_string(), e.arm, e.model_id, e.previous))
+            .collect()
+    };
+    assert_eq!(
+        brief(&log),
+        vec![
+            ("2025-03-02".to_string(), Arm::Left, b, None),
+            ("2025-03-02".to_string(), Arm::Left, a, Some(b)),
+            // the fixture user's record names right model 7 (no such model is stored)
+            ("2025-03-03".to_string(), Arm::Right, c, Some(7)),
+        ]
+    );
+    assert!(
+        log.iter()
+            .all(|e| e.user == "p01" && e.at_utc.ends_with('Z'))
+    );
+    assert_eq!(s.model_activations("p01", Some(day2)).unwrap().len(), 2);
+    assert!(
+        s.model_activations("p01", Some(date(2025, 3, 1)))
+            .unwrap()
+            .is_empty()
+    );
 }
 
 #[test]
@@ -97,7 +128,34 @@ fn bad_model_requests_are_clear_errors() {
     let mut one_class = record("p01", Arm::Left, 1, 0.5);
     one_class.classes.truncate(1);
     assert!(s.add_model(one_class, b"w").is_err());
-    let e = s.set_active_model("p01", Arm::Right, 42).unwrap_err();
+    let e = s
+        .set_active_model("p01", Arm::Right, 42, date(2025, 3, 1))
+        .unwrap_err();
     assert!(e.to_string().contains("no right arm model 42"), "{e}");
     assert!(s.models("p01", None).unwrap().is_empty());
+
+    // a model cannot decode on a day before the one it was trained for; nothing is written
+    let m = s.add_model(record("p01", Arm::Left, 5, 0.5), b"w").unwrap();
+    let e = s
+        .set_active_model("p01", Arm::Left, m, date(2025, 3, 4))
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "left arm model {m} was trained for 2025-03-05, after 2025-03-04, \
+             the day it would decode for"
+        )
+    );
+    assert!(
+        !s.user("p01")
+            .unwrap()
+            .unwrap()
+            .active_model
+            .contains_key(&Arm::Left)
+    );
+    assert!(s.model_activations("p01", None).unwrap().is_empty());
+    let e = s
+        .set_active_model("nobody", Arm::Left, m, date(2025, 3, 5))
+        .unwrap_err();
+    assert!(matches!(e, StoreError::UnknownUser { .. }), "{e}");
 }

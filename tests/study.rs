@@ -10,6 +10,7 @@ use chrono::NaiveDate;
 use myoteleop::gesture::Gesture;
 use myoteleop::paths::DataPaths;
 use myoteleop::protocol::{Protocol, builtin};
+use myoteleop::review::Review;
 use myoteleop::signal::Arm;
 use myoteleop::store::{Phase, Store};
 use myoteleop::study::{StudyConfig, StudyOutcome, StudyProtocols, run_study};
@@ -40,6 +41,41 @@ fn protocols() -> StudyProtocols {
 
 fn paths(dir: &Path) -> DataPaths {
     DataPaths::resolve(Some(&dir.join("data").join("myoteleop.db"))).unwrap()
+}
+
+/// The review, reading only the store, headlines each day with the model the study says the
+/// arm decoded with (from the activation log the study's training and rejections wrote).
+fn assert_review_matches(store: &Store, user: &str, out: &StudyOutcome) {
+    let review = Review::load(store, user).unwrap();
+    for d in &out.days {
+        let day = review.days.iter().find(|r| r.date == d.date).unwrap();
+        for (arm, want) in [
+            (Arm::Left, d.left_test_accuracy),
+            (Arm::Right, d.right_test_accuracy),
+        ] {
+            let got = day.arm(arm).unwrap();
+            assert_eq!(
+                got.headline,
+                myoteleop::review::report::Headline::Activated,
+                "day {} {}",
+                d.day,
+                arm.name()
+            );
+            assert_eq!(
+                got.test_accuracy_pct,
+                want.map(|a| 100.0 * a),
+                "day {} {}",
+                d.day,
+                arm.name()
+            );
+        }
+        assert!(
+            !store
+                .model_activations(user, Some(d.date))
+                .unwrap()
+                .is_empty()
+        );
+    }
 }
 
 #[test]
@@ -145,6 +181,7 @@ fn days_five_and_six_reduce_the_right_vocabulary_and_store_everything() {
     // the summary covers the one standardized cup trial
     let n_cup = usize::from(cup.completed);
     assert_eq!(out.summary.spearman_day_vs_cup_time.n, n_cup);
+    assert_review_matches(&store, "p-sim", &out);
 }
 
 /// One simulated day of `user` (seed 5, one collection session) with at most one
@@ -172,6 +209,7 @@ fn one_day_one_recalibration(
         }
     })
     .unwrap();
+    assert_review_matches(&store, user, &out);
     (dir, store, out, steps)
 }
 

@@ -198,9 +198,26 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
     let before = active(&models);
     assert_eq!(before.len(), 2, "one active model per arm: {models}");
     assert!(before.contains(&first_left) && !before.contains(&new_id));
+    // a model cannot decode on a day before its data's
+    let out = bin(d)
+        .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
+        .arg(new_id.to_string())
+        .args(["--day", "2026-03-01"])
+        .assert()
+        .failure()
+        .get_output()
+        .clone();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains(&format!(
+            "left arm model {new_id} was trained for 2026-03-02, after 2026-03-01"
+        )),
+        "{e}"
+    );
     bin(d)
         .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
         .arg(new_id.to_string())
+        .args(["--day", "2026-03-02"])
         .assert()
         .success();
     let models = json(bin(d).args(["model", "list", "--user", "p1", "--format", "json"]));
@@ -235,6 +252,69 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
         loss(fresh)
     );
     assert!(accuracy(left) >= accuracy(fresh) - 0.05, "{tuned}");
+
+    // Rolling the day back to its first model: the review headlines that one (the last
+    // activated for the day), not the fine-tuned model trained last, and says what became of
+    // the others.
+    let tuned_id = left["model_id"].as_u64().unwrap();
+    bin(d)
+        .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
+        .arg(first_left.to_string())
+        .args(["--day", "2026-03-02"])
+        .assert()
+        .success();
+    bin(d)
+        .args([
+            "day",
+            "--user",
+            "p1",
+            "--date",
+            "2026-03-02",
+            "--phase",
+            "exploratory",
+        ])
+        .assert()
+        .success();
+    let review = json(bin(d).args(["review", "--user", "p1", "--format", "json"]));
+    let left_day = review["days"][0]["arms"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a["arm"] == "left")
+        .unwrap()
+        .clone();
+    assert_eq!(left_day["model_id"], first_left, "{left_day}");
+    assert_eq!(left_day["headline"], "activated");
+    let fate: Vec<(u64, Value)> = left_day["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| (m["id"].as_u64().unwrap(), m["fate"].clone()))
+        .collect();
+    // activated in the order first, new, tuned, first
+    assert_eq!(
+        fate,
+        vec![
+            (first_left, "decoded".into()),
+            (new_id, "replaced".into()),
+            (tuned_id, "rolled-back".into()),
+        ]
+    );
+    let table = bin(d)
+        .args(["review", "--user", "p1"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let table = String::from_utf8_lossy(&table);
+    assert!(
+        table.contains(&format!("#{first_left} today"))
+            && table.contains(&format!("#{tuned_id} today"))
+            && table.contains("(replaced)")
+            && table.contains("(rolled back)"),
+        "{table}"
+    );
 }
 
 #[test]

@@ -156,6 +156,62 @@ fn a_user_without_study_days_is_told_what_to_run() {
     screen(&a);
 }
 
+/// With the activation log, a day shows the model its hand decoded with: day 2's retrain
+/// (model 4, 62.5 %) activated and rolled back to the morning's model 3 (87.5 %) is listed as
+/// rolled back; day 3's model, never activated, and day 4's left hand, rolled back to day 1's
+/// model, leave those days without an accuracy of their own.
+#[test]
+fn the_review_shows_the_model_each_day_decoded_with_not_a_rejected_retrain() {
+    use myoteleop::signal::Arm;
+    use myoteleop::store::Store;
+    let dir = tempfile::tempdir().unwrap();
+    fixtures::seed(dir.path());
+    {
+        let store = Store::open(&fixtures::db(dir.path())).unwrap();
+        for (day, arm, id) in [
+            (2, Arm::Left, 3),
+            (2, Arm::Left, 4),
+            (2, Arm::Left, 3),
+            (4, Arm::Left, 1),
+        ] {
+            store
+                .set_active_model("P01", arm, id, fixtures::date(day))
+                .unwrap();
+        }
+    }
+    let mut a = dashboard(dir.path(), 0);
+    press(&mut a, KeyCode::Char('r'));
+    let s = screen(&a);
+    let row = |day: &str| {
+        s.lines()
+            .find(|l| l.contains(day) && !l.contains("Hz"))
+            .unwrap()
+            .to_string()
+    };
+    assert!(row("2026-12-11").contains("87.5"), "{s}");
+    assert!(!row("2026-12-11").contains("62.5"), "{s}");
+    // days 3 and 4: no model of the day decoded (day 3 went on with model 3, day 4 with 1)
+    assert!(row("2026-12-12").contains('—'), "{s}");
+    assert!(row("2026-12-13").contains('—'), "{s}");
+    // day 1 precedes the left hand's first logged activation: the earlier rule, model 1
+    assert!(row("2026-12-10").contains("75.0"), "{s}");
+    press(&mut a, KeyCode::Right);
+    let s = screen(&a);
+    assert!(s.contains("day 4 · 2026-12-13"), "{s}");
+    assert!(s.contains("decoded with an earlier day's model"), "{s}");
+    assert!(s.contains("trained that day: #7 today 93.8 % (not"), "{s}");
+    press(&mut a, KeyCode::Up);
+    let s = screen(&a);
+    assert!(s.contains("none of this day's models was activated"), "{s}");
+    press(&mut a, KeyCode::Up);
+    let s = screen(&a);
+    assert!(s.contains("model 3: 87.5 % held-out"), "{s}");
+    assert!(
+        s.contains("also that day: #4 today 62.5 % (rolled back)"),
+        "{s}"
+    );
+}
+
 /// The line of the dashboard that holds `what`.
 fn line_with(s: &str, what: &str) -> String {
     s.lines()

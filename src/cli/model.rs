@@ -37,6 +37,10 @@ pub struct ActivateArgs {
     /// Model id, as `model list` prints it.
     #[arg(long)]
     pub id: u64,
+    /// The day the arm decodes with it from (default today), YYYY-MM-DD: the review headlines
+    /// the model a day's last activation chose.
+    #[arg(long)]
+    pub day: Option<chrono::NaiveDate>,
 }
 
 pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
@@ -92,7 +96,8 @@ pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
             }
         }
         ModelCommand::Activate(a) => {
-            let prev = store.set_active_model(&a.user, a.arm.into(), a.id)?;
+            let day = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
+            let prev = store.set_active_model(&a.user, a.arm.into(), a.id, day)?;
             let arm = Arm::from(a.arm).name();
             match prev {
                 Some(p) => println!("{arm} arm now decodes with model {} (was {p})", a.id),

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use chrono::NaiveDate;
 use serde::Serialize;
 
-use super::report::{Review, phase_name};
+use super::report::{Headline, ModelFate, Review, phase_name};
 use crate::autonomy::Condition;
 use crate::signal::Arm;
 use crate::store::export::write_atomic;
@@ -52,6 +52,9 @@ pub struct AccuracyCsv {
     pub test_windows: Option<u32>,
     pub models_that_day: usize,
     pub recalibrations: usize,
+    /// How the model was chosen (`activated`, `earlier-days-model`, `none-activated`,
+    /// `last-trained`: see the review's `Headline`).
+    pub headline: Headline,
 }
 
 /// `accuracy_by_phase.csv`.
@@ -78,6 +81,9 @@ pub struct ModelCsv {
     pub test_windows: u32,
     pub created_utc: String,
     pub reported: bool,
+    /// What became of it that day (`decoded`, `replaced`, `rolled-back`, `not-activated`);
+    /// empty before schema v6 (not logged).
+    pub fate: Option<ModelFate>,
 }
 
 /// `confusion.csv`: the reported models' matrices, long format.
@@ -132,6 +138,7 @@ pub const HEADERS: [&[&str]; 11] = [
         "test_windows",
         "models_that_day",
         "recalibrations",
+        "headline",
     ],
     &[
         "phase",
@@ -152,6 +159,7 @@ pub const HEADERS: [&[&str]; 11] = [
         "test_windows",
         "created_utc",
         "reported",
+        "fate",
     ],
     &[
         "day",
@@ -261,6 +269,7 @@ pub fn accuracy_rows(r: &Review) -> Vec<AccuracyCsv> {
                     .map(|m| m.test_windows),
                 models_that_day: a.models.len(),
                 recalibrations: d.recalibrations.len(),
+                headline: a.headline,
             })
         })
         .collect()
@@ -296,6 +305,7 @@ pub fn model_rows(r: &Review) -> Vec<ModelCsv> {
                     test_windows: m.test_windows,
                     created_utc: m.created_utc.clone(),
                     reported: Some(m.id) == a.model_id,
+                    fate: m.fate,
                 });
             }
         }

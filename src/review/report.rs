@@ -19,15 +19,16 @@ use chrono::NaiveDate;
 use serde::Serialize;
 
 pub use days::{
-    ArmDay, DayReview, ModelRow, MotionTestRow, PhaseAccuracy, RecalibrationRow, VocabRow,
+    ArmDay, DayReview, Headline, ModelFate, ModelRow, MotionTestRow, PhaseAccuracy,
+    RecalibrationRow, VocabRow,
 };
 pub use surveys::{QuestionnaireRow, SurveyDay};
 pub use tasks::{AutonomyRow, TaskTrend, TrialRow};
 
 use crate::signal::Arm;
 use crate::store::{
-    Day, ModelRecord, MotionTestRecord, Phase, QuestionnaireRecord, RecalibrationEvent,
-    RecalibrationReason, Store, StoreError, TaskTrialRecord, VocabDecision,
+    Day, ModelActivation, ModelRecord, MotionTestRecord, Phase, QuestionnaireRecord,
+    RecalibrationEvent, RecalibrationReason, Store, StoreError, TaskTrialRecord, VocabDecision,
 };
 
 /// Everything the review reads about one user, as the store returns it (each list in the
@@ -44,6 +45,8 @@ pub struct Records {
     pub recalibrations: Vec<RecalibrationEvent>,
     pub questionnaires: Vec<QuestionnaireRecord>,
     pub vocab_decisions: Vec<VocabDecision>,
+    /// Which model each arm decoded with on which day (empty before schema v6).
+    pub activations: Vec<ModelActivation>,
 }
 
 /// Why a review cannot be made; each one line that says what to do.
@@ -128,6 +131,7 @@ impl Review {
             recalibrations: store.recalibrations(user, None)?,
             questionnaires: store.questionnaires(user, None)?,
             vocab_decisions: store.vocab_decisions(user, None)?,
+            activations: store.model_activations(user, None)?,
         };
         Review::from_records(records)
     }

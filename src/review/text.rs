@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::report::{ArmDay, Review, dash, phase_name, reason_name};
+use super::report::{ArmDay, Headline, Review, dash, phase_name, reason_name};
 use super::statistics::MeanSd;
 
 /// A titled table of text cells.
@@ -56,17 +56,46 @@ pub fn mean_sd(m: Option<MeanSd>, decimals: usize) -> String {
     }
 }
 
-/// A contact hold's "left / right" seconds ("—" where not counted).
-fn held_at_rest(left_s: Option<f64>, right_s: Option<f64>) -> String {
-    format!("{} / {}", dash(left_s, 1), dash(right_s, 1))
+/// A per-arm pair as "left / right" with one decimal ("—" where not counted).
+fn left_right(left: Option<f64>, right: Option<f64>) -> String {
+    format!("{} / {}", dash(left, 1), dash(right, 1))
 }
 
-/// An arm's accuracy on a day with its class count, or "—" without a model.
+/// An arm's accuracy on a day with its class count, or "—" with why when the day has none.
 pub fn accuracy_cell(a: Option<&ArmDay>) -> String {
-    match a.and_then(|a| Some((a.test_accuracy_pct?, a.vocabulary_size?))) {
-        Some((acc, k)) => format!("{acc:.1} ({k} classes)"),
-        None => "—".into(),
+    let Some(a) = a else {
+        return "—".into();
+    };
+    match (a.test_accuracy_pct, a.vocabulary_size) {
+        (Some(acc), Some(k)) => format!("{acc:.1} ({k} classes)"),
+        _ => match a.headline {
+            Headline::EarlierDaysModel => "— (earlier day's model)".into(),
+            Headline::NoneActivated if !a.models.is_empty() => "— (none activated)".into(),
+            _ => "—".into(),
+        },
     }
+}
+
+/// What the accuracy table's headline models are, from the rules its days used.
+fn accuracy_title(r: &Review) -> String {
+    let rules: Vec<Headline> = r
+        .days
+        .iter()
+        .flat_map(|d| d.arms.iter().map(|a| a.headline))
+        .collect();
+    let old = rules
+        .iter()
+        .filter(|&&h| h == Headline::LastTrained)
+        .count();
+    let what = if old == 0 {
+        "the model each day last activated"
+    } else if old == rules.len() {
+        "the day's last model trained on its own data: activations were not logged"
+    } else {
+        "the model each day last activated; before an arm's first logged activation, the \
+         day's last model trained on its own data"
+    };
+    format!("Held-out accuracy per day, % ({what})")
 }
 
 pub fn accuracy(r: &Review) -> TextTable {
@@ -91,11 +120,7 @@ pub fn accuracy(r: &Review) -> TextTable {
             row
         })
         .collect();
-    TextTable::new(
-        "Held-out accuracy per day, % (the day's last model trained on its own data)",
-        &header,
-        rows,
-    )
+    TextTable::new(&accuracy_title(r), &header, rows)
 }
 
 pub fn phases(r: &Review) -> TextTable {
@@ -130,10 +155,10 @@ pub fn several_models(r: &Review) -> TextTable {
                 .models
                 .iter()
                 .map(|m| {
-                    let mark = if Some(m.id) == a.model_id {
-                        " (reported)"
-                    } else {
-                        ""
+                    let mark = match (Some(m.id) == a.model_id, m.fate) {
+                        (true, _) => " (reported)".to_string(),
+                        (false, Some(f)) => format!(" ({})", f.name()),
+                        (false, None) => String::new(),
                     };
                     format!(
                         "#{} {} {}{mark}",
@@ -235,9 +260,8 @@ pub fn motion_tests(r: &Review) -> TextTable {
                 dash(m.mean_selection_time_ms, 0),
                 dash(m.mean_completion_time_ms, 0),
                 format!("{:.1}", m.mean_realtime_accuracy_pct),
-                dash(m.left_resting_rest_pct, 1),
-                dash(m.right_resting_rest_pct, 1),
-                held_at_rest(m.contact_rest_left_s, m.contact_rest_right_s),
+                left_right(m.left_resting_rest_pct, m.right_resting_rest_pct),
+                left_right(m.contact_rest_left_s, m.contact_rest_right_s),
             ]
         })
         .collect();
@@ -251,8 +275,7 @@ pub fn motion_tests(r: &Review) -> TextTable {
             "selection ms",
             "completion ms",
             "accuracy %",
-            "left at rest %",
-            "right at rest %",
+            "idle arm rest L / R %",
             "held at rest L / R s",
         ],
         rows,
@@ -273,7 +296,7 @@ pub fn trials(r: &Review) -> TextTable {
                 format!("{:.1}", t.time_s),
                 t.mode_switches.to_string(),
                 t.collisions.to_string(),
-                held_at_rest(t.contact_rest_left_s, t.contact_rest_right_s),
+                left_right(t.contact_rest_left_s, t.contact_rest_right_s),
                 // last: the reason can be long, and the figures stay in view before it
                 match (&t.ended_by, t.completed) {
                     (Some(e), _) => e.clone(),

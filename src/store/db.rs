@@ -35,6 +35,7 @@ pub(super) struct Inner {
     pub task_trials: sled::Tree,
     pub demonstrations: sled::Tree,
     pub questionnaires: sled::Tree,
+    pub model_activations: sled::Tree,
     /// Serialises writes that read before they write (next ids, duplicate checks). Other
     /// processes are kept out by sled's file lock, so an in-process lock is enough.
     write_lock: Mutex<()>,
@@ -128,6 +129,7 @@ impl Store {
             task_trials: open(tree::TASK_TRIALS)?,
             demonstrations: open(tree::DEMONSTRATIONS)?,
             questionnaires: open(tree::QUESTIONNAIRES)?,
+            model_activations: open(tree::MODEL_ACTIVATIONS)?,
             write_lock: Mutex::new(()),
             db,
             path,
@@ -433,6 +435,44 @@ mod tests {
                 "crashed {crashed}"
             );
         }
+    }
+
+    #[test]
+    fn a_v5_database_gains_an_empty_activation_log_and_keeps_its_active_models() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v5");
+        let (mut user, ..) = v1_and_v2_records();
+        user.active_model.insert(crate::signal::Arm::Left, 3);
+        {
+            // a v5 database as v5 wrote it: every tree up to v5, version 5, a user whose left
+            // arm decodes with model 3 (v5 did not log when it was activated)
+            let db = sled::open(&path).unwrap();
+            for m in &schema::MIGRATIONS[..5] {
+                (m.apply)(&db).unwrap();
+            }
+            let meta = db.open_tree(tree::META).unwrap();
+            meta.insert(meta_key::SCHEMA_VERSION, &5u32.to_be_bytes())
+                .unwrap();
+            db.open_tree(tree::USERS)
+                .unwrap()
+                .insert("p01", postcard::to_stdvec(&user).unwrap())
+                .unwrap();
+            assert!(!db.tree_names().iter().any(|n| n == b"model_activations"));
+            db.flush().unwrap();
+        }
+        let s = open_at_current_version(&path, b"model_activations");
+        assert!(
+            s.inner
+                .meta
+                .get(b"tree/model_activations")
+                .unwrap()
+                .is_some()
+        );
+        assert_eq!(s.user("p01").unwrap().unwrap(), user);
+        assert!(s.model_activations("p01", None).unwrap().is_empty());
+        // re-running the migration (a crash before v6 was recorded) is harmless
+        (schema::MIGRATIONS[5].apply)(&s.inner.db).unwrap();
+        assert_eq!(s.user("p01").unwrap().unwrap(), user);
     }
 
     #[test]

@@ -37,7 +37,9 @@ pub use db::{LOCK_RETRY_BUDGET, Store};
 pub use demonstrations::demonstration_key;
 pub use error::StoreError;
 pub use export::{ExportSummary, export_user};
-pub use models::{ModelMetrics, ModelRecord, Normalisation, NormalisationSource, TrainingScope};
+pub use models::{
+    ModelActivation, ModelMetrics, ModelRecord, Normalisation, NormalisationSource, TrainingScope,
+};
 pub use motion_tests::{ContactRest, GestureMotionResult, MotionTestRecord, MotionTestTotals};
 pub use questionnaires::{QuestionnaireRecord, Respondent};
 pub use records::{

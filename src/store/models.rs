@@ -1,6 +1,7 @@
 //! Trained models: one record per arm per training run, weights as safetensors bytes beside the
 //! metadata, tagged by the day they were trained for. Nothing is ever overwritten, so an earlier
-//! model stays available for rollback; the user's `active_model` says which one decodes.
+//! model stays available for rollback; the user's `active_model` says which one decodes now,
+//! and the activation log (`model_activations`, schema v6) which one decoded on which day.
 
 use std::collections::BTreeMap;
 
@@ -95,6 +96,22 @@ pub struct ModelRecord {
     /// Architecture tag, e.g. `cnn2x128-fc128`.
     pub architecture: String,
     pub metrics: ModelMetrics,
+}
+
+/// One entry of the activation log: an arm began decoding with a model. The user record says
+/// only which model decodes now; this says which decoded when, so the review can headline the
+/// model a day actually used (not a retrained one the researcher rejected and rolled back).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelActivation {
+    pub user: String,
+    /// The day the model decodes for (the session's day, not the wall-clock date).
+    pub date: NaiveDate,
+    pub arm: Arm,
+    pub model_id: ModelId,
+    /// The arm's active model before this one (`None`: it had none).
+    pub previous: Option<ModelId>,
+    /// Wall-clock time of the write (RFC 3339, seconds); entries of a day are in write order.
+    pub at_utc: String,
 }
 
 /// A value of the `models` tree: u32 BE length of the postcard record, the record, then the
@@ -202,39 +219,74 @@ impl Store {
         Ok(Some((record, weights.to_vec())))
     }
 
-    /// Makes a stored model the one this arm decodes with (also how a rollback is done: activate
-    /// an earlier id). Returns the previously active id, if any.
+    /// Makes a stored model the one this arm decodes with from `date` on (also how a rollback
+    /// is done: activate an earlier id), and logs the activation under `date` in the same
+    /// transaction. Returns the previously active id, if any. A model trained for a day after
+    /// `date` is refused: it cannot have decoded then.
     pub fn set_active_model(
         &self,
         user: &str,
         arm: Arm,
         id: ModelId,
+        date: NaiveDate,
     ) -> Result<Option<ModelId>, StoreError> {
+        schema::check_date(date)?;
         let _g = self.lock();
-        self.require_user(user)?;
-        let key = schema::model_key(user, arm, id);
-        if !self
-            .inner
-            .models
-            .contains_key(&key)
-            .map_err(|e| self.db_err(e))?
-        {
+        let Some((record, _)) = self.model(user, arm, id)? else {
             return Err(StoreError::Invalid(format!(
                 "user '{user}' has no {} arm model {id}",
                 arm.name()
+            )));
+        };
+        if record.date > date {
+            return Err(StoreError::Invalid(format!(
+                "{} arm model {id} was trained for {}, after {date}, the day it would decode for",
+                arm.name(),
+                record.date
             )));
         }
         let mut u = self
             .user(user)?
             .ok_or_else(|| StoreError::UnknownUser { id: user.into() })?;
         let previous = u.active_model.insert(arm, id);
-        let value = schema::encode("user", &u)?;
-        self.inner
-            .users
-            .insert(schema::user_key(user), value)
-            .map_err(|e| self.db_err(e))?;
+        let user_value = schema::encode("user", &u)?;
+        let entry = ModelActivation {
+            user: user.into(),
+            date,
+            arm,
+            model_id: id,
+            previous,
+            at_utc: chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true),
+        };
+        let log_value = schema::encode("model activation", &entry)?;
+        let seq = self.next_seq(&self.inner.model_activations, user, date)?;
+        let log_key = schema::user_day_seq_key(user, date, seq);
+        let i = &self.inner;
+        (&i.users, &i.model_activations)
+            .transaction(|(users, log)| {
+                users.insert(schema::user_key(user), user_value.as_slice())?;
+                log.insert(log_key.as_slice(), log_value.as_slice())?;
+                Ok::<_, ConflictableTransactionError<StoreError>>(())
+            })
+            .map_err(|e| tx_err(self, e))?;
         self.sync()?;
         Ok(previous)
+    }
+
+    /// The activation log of one user (one day, or all), in date then write order. Empty for
+    /// the days before schema v6, which did not log activations.
+    pub fn model_activations(
+        &self,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<ModelActivation>, StoreError> {
+        self.scan_per_day(
+            &self.inner.model_activations,
+            "model activation",
+            schema::tree::MODEL_ACTIVATIONS,
+            user,
+            date,
+        )
     }
 
     /// The active model of each arm that has one, with weights.

@@ -1,7 +1,7 @@
 //! The keyspace: which sled trees exist, how their keys are built, how values are encoded, and
 //! how a database is brought to the current schema version.
 //!
-//! # Trees (schema v4)
+//! # Trees (schema v6)
 //!
 //! `\0` is a literal zero byte; `BE` is big-endian (so byte order = numeric order); `date` is
 //! `YYYY-MM-DD` (ten ASCII bytes, years 0000–9999, so byte order = date order). User ids are
@@ -27,6 +27,7 @@
 //! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop, autonomy and its interventions, *(v4)* each arm's time held at rest by the contact gate) |
 //! | `demonstrations` *(v2)* | user `\0` task `\0` index u32 BE | postcard `Demonstration` (paper 000: end-effector and goal poses over time, the user's mode class) |
 //! | `questionnaires` | user `\0` date `\0` seq u32 BE | postcard `QuestionnaireRecord` (SUS / NASA-TLX after a task trial) |
+//! | `model_activations` *(v6)* | user `\0` date `\0` seq u32 BE | postcard `ModelActivation` (arm, model, the model it replaced, when; dated by the day the model decodes for) |
 //!
 //! Reserved trees are created empty at v1 (with their `meta` entry) so later issues add
 //! records without a migration; their value formats are fixed by those issues.
@@ -62,6 +63,7 @@
 //! | 2 | 3 | Motion Test results gain `resting_arm_decisions` (0: not counted); rewritten in one transaction with the marker `meta/migrated/v3/motion_tests` |
 //! | 3 | 4 | task trials gain `contact_rest_s` (`None`: not counted) |
 //! | 4 | 5 | Motion Tests gain `contact_rest` (`None`: the test did not apply the contact gate) |
+//! | 5 | 6 | create `model_activations` (empty: activations before v6 were not logged, so the review keeps its earlier rule for the days before an arm's first logged activation) |
 
 use std::path::Path;
 
@@ -74,7 +76,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// Tree names.
 pub mod tree {
@@ -93,6 +95,7 @@ pub mod tree {
     pub const TASK_TRIALS: &str = "task_trials";
     pub const QUESTIONNAIRES: &str = "questionnaires";
     pub const DEMONSTRATIONS: &str = "demonstrations";
+    pub const MODEL_ACTIVATIONS: &str = "model_activations";
 }
 
 /// Keys of the `meta` tree.
@@ -218,6 +221,13 @@ pub const TREES: &[TreeSpec] = &[
         "postcard Demonstration",
         false,
         2,
+    ),
+    spec_since(
+        tree::MODEL_ACTIVATIONS,
+        "user \\0 YYYY-MM-DD \\0 seq u32be",
+        "postcard ModelActivation",
+        false,
+        6,
     ),
 ];
 
@@ -425,6 +435,11 @@ pub const MIGRATIONS: &[Migration] = &[
         what: "Motion Tests apply the contact gate and keep how long it held each arm",
         apply: super::motion_tests::migrate_motion_tests_v4_to_v5,
     },
+    Migration {
+        from: 5,
+        what: "create the model activation log",
+        apply: migrate_v5_to_v6,
+    },
 ];
 
 /// Creates the trees `which` selects with their `meta` descriptions (idempotent); the `meta`
@@ -458,6 +473,11 @@ fn migrate_v1_to_v2(db: &sled::Db) -> sled::Result<()> {
     // users: `auto_mode_switching` = false (one zero byte)
     append_fields::<super::records::User>(&db.open_tree(tree::USERS)?, &[0])?;
     super::task_trials::migrate_task_trials_v1_to_v2(&db.open_tree(tree::TASK_TRIALS)?)
+}
+
+/// Creates the tree new in v6 (`model_activations`, empty) with its description. Idempotent.
+fn migrate_v5_to_v6(db: &sled::Db) -> sled::Result<()> {
+    create_trees(db, |t| t.since == 6).map(|_| ())
 }
 
 /// A record that gained fields at its end: postcard writes fields in order with no names, so

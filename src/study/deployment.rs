@@ -646,7 +646,7 @@ impl Study<'_> {
             if let Some((old, drop)) = old.and_then(|o| Some((o, rejects(&new, o)?))) {
                 // the researcher keeps the model that decoded before
                 self.store
-                    .set_active_model(&self.cfg.user, old.arm, old.model_id)?;
+                    .set_active_model(&self.cfg.user, old.arm, old.model_id, date)?;
                 cal.rejected += 1;
                 on(StudyEvent::Step {
                     day: self.day,

@@ -45,8 +45,9 @@ pub struct DayOutcome {
     pub day: u32,
     pub date: NaiveDate,
     pub phase: Phase,
-    /// Held-out accuracy (0–1) of the day's last model per arm (trained on all of the day's
-    /// collection sessions, re-collections included; what the review shows as the day's).
+    /// Held-out accuracy (0–1) of the model each arm decoded with at the end of the day: the
+    /// last retrain (on all of the day's sessions, re-collections included) unless the
+    /// researcher rejected it. What the review shows as the day's, from the activation log.
     pub left_test_accuracy: Option<f64>,
     pub right_test_accuracy: Option<f64>,
     pub left_vocabulary_size: usize,

@@ -8,7 +8,9 @@ use super::{Calendar, Records};
 use crate::gesture::Gesture;
 use crate::review::statistics::MeanSd;
 use crate::signal::Arm;
-use crate::store::{ModelId, ModelRecord, Phase, RecalibrationReason, TrainingScope};
+use crate::store::{
+    ModelActivation, ModelId, ModelRecord, Phase, RecalibrationReason, TrainingScope,
+};
 
 /// One study day.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -35,12 +37,31 @@ impl DayReview {
     }
 }
 
-/// One arm on one day. The headline is the day's last model trained on the day's own data
-/// (scope today, the paper's): a retrain after a recalibration replaces the morning's model
-/// for the rest of the day, so it is the one that decoded last.
+/// How an arm-day's headline model was chosen. The paper reports each day's model: the one the
+/// arm decoded with at the end of the day (a retrain after a recalibration replaces the
+/// morning's model; a retrain the researcher rejects does not).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Headline {
+    /// The day's last activation chose a model trained for the day: that model.
+    Activated,
+    /// The day's last activation chose an earlier day's model (a rollback): the day has no
+    /// accuracy of its own.
+    EarlierDaysModel,
+    /// The arm's activations are logged, but none on this day: an earlier day's model went on
+    /// decoding, and the day's models (if any) were never used.
+    NoneActivated,
+    /// No activation of the arm is logged up to this day (recorded before schema v6): the
+    /// day's last model trained on the day's own data (scope today), the best guess without
+    /// the log.
+    LastTrained,
+}
+
+/// One arm on one day, headlined by the model it decoded with (see [`Headline`]).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ArmDay {
     pub arm: Arm,
+    pub headline: Headline,
     pub model_id: Option<ModelId>,
     /// Held-out accuracy of that model, 0–100.
     pub test_accuracy_pct: Option<f64>,
@@ -62,6 +83,45 @@ pub struct ModelRow {
     pub classes: usize,
     pub test_windows: u32,
     pub created_utc: String,
+    /// What became of it that day (`None`: activations not logged, before schema v6).
+    pub fate: Option<ModelFate>,
+}
+
+/// What became of one of a day's models, from the day's activation log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModelFate {
+    /// Activated, and still decoding when the day's log ends: the day's headline.
+    Decoded,
+    /// Activated, then a newer model took over (a retrain after a recalibration).
+    Replaced,
+    /// Activated, then an older model took over again (a retrain rejected, a rollback).
+    RolledBack,
+    /// Never activated that day: stored, never used.
+    NotActivated,
+}
+
+impl ModelFate {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelFate::Decoded => "decoded",
+            ModelFate::Replaced => "replaced",
+            ModelFate::RolledBack => "rolled back",
+            ModelFate::NotActivated => "not activated",
+        }
+    }
+}
+
+/// The fate of model `id` in one arm's activations of one day (in write order).
+fn fate(id: ModelId, day_log: &[&ModelActivation]) -> ModelFate {
+    let Some(last) = day_log.iter().rposition(|e| e.model_id == id) else {
+        return ModelFate::NotActivated;
+    };
+    match day_log.get(last + 1) {
+        None => ModelFate::Decoded,
+        Some(next) if next.model_id < id => ModelFate::RolledBack,
+        Some(_) => ModelFate::Replaced,
+    }
 }
 
 /// One recalibration.
@@ -126,7 +186,7 @@ fn pct(fraction: f64) -> Option<f64> {
     (fraction.is_finite() && (0.0..=1.0).contains(&fraction)).then_some(100.0 * fraction)
 }
 
-fn model_row(m: &ModelRecord) -> ModelRow {
+fn model_row(m: &ModelRecord, fate: Option<ModelFate>) -> ModelRow {
     ModelRow {
         id: m.id,
         scope: m.scope,
@@ -134,18 +194,36 @@ fn model_row(m: &ModelRecord) -> ModelRow {
         classes: m.classes.len(),
         test_windows: m.metrics.test_windows,
         created_utc: m.created_utc.clone(),
+        fate,
     }
 }
 
-fn arm_day(arm: Arm, date: NaiveDate, models: &[ModelRecord]) -> ArmDay {
-    let mut mine: Vec<&ModelRecord> = models
+/// The day's models of one arm and the headline among them, by the rules of [`Headline`].
+fn arm_day(arm: Arm, date: NaiveDate, r: &Records) -> ArmDay {
+    let mut mine: Vec<&ModelRecord> = r
+        .models
         .iter()
         .filter(|m| m.arm == arm && m.date == date)
         .collect();
     mine.sort_by_key(|m| m.id);
-    let head = mine.iter().rev().find(|m| m.scope == TrainingScope::Today);
+    let arm_log = || r.activations.iter().filter(|e| e.arm == arm);
+    let today: Vec<&ModelActivation> = arm_log().filter(|e| e.date == date).collect();
+    let logged = arm_log().any(|e| e.date <= date);
+    let (headline, head) = if !logged {
+        let head = mine.iter().rev().find(|m| m.scope == TrainingScope::Today);
+        (Headline::LastTrained, head.copied())
+    } else {
+        match today.last() {
+            None => (Headline::NoneActivated, None),
+            Some(last) => match mine.iter().find(|m| m.id == last.model_id) {
+                Some(m) => (Headline::Activated, Some(*m)),
+                None => (Headline::EarlierDaysModel, None),
+            },
+        }
+    };
     ArmDay {
         arm,
+        headline,
         model_id: head.map(|m| m.id),
         test_accuracy_pct: head.and_then(|m| pct(f64::from(m.metrics.test_accuracy))),
         vocabulary_size: head.map(|m| m.classes.len()),
@@ -153,7 +231,10 @@ fn arm_day(arm: Arm, date: NaiveDate, models: &[ModelRecord]) -> ArmDay {
         confusion: head
             .map(|m| m.metrics.confusion.clone())
             .unwrap_or_default(),
-        models: mine.into_iter().map(model_row).collect(),
+        models: mine
+            .into_iter()
+            .map(|m| model_row(m, logged.then(|| fate(m.id, &today))))
+            .collect(),
     }
 }
 
@@ -165,7 +246,7 @@ pub(super) fn day_reviews(cal: &Calendar, arms: &[Arm], r: &Records) -> Vec<DayR
             date,
             phase: *phase,
             notes: notes.clone(),
-            arms: arms.iter().map(|&a| arm_day(a, date, &r.models)).collect(),
+            arms: arms.iter().map(|&a| arm_day(a, date, r)).collect(),
             recalibrations: r
                 .recalibrations
                 .iter()

@@ -194,6 +194,18 @@ pub(crate) fn records() -> Records {
             questionnaire(8, Teleop, None, Some([4; 6])),
         ],
         vocab_decisions: Vec::new(),
+        activations: Vec::new(),
+    }
+}
+
+fn activation(d: u32, arm: Arm, model_id: u64, previous: Option<u64>) -> ModelActivation {
+    ModelActivation {
+        user: "p01".into(),
+        date: date(d),
+        arm,
+        model_id,
+        previous,
+        at_utc: format!("2026-01-{d:02}T10:00:00Z"),
     }
 }
 
@@ -223,7 +235,7 @@ fn days_are_indexed_in_date_order_with_undeclared_dates_kept() {
 }
 
 #[test]
-fn each_day_reports_its_last_model_trained_on_its_own_data() {
+fn each_day_reports_its_last_model_trained_on_its_own_data_without_an_activation_log() {
     let r = Review::from_records(records()).unwrap();
     let d2 = r.day(2).unwrap();
     let left = d2.arm(Arm::Left).unwrap();
@@ -270,6 +282,87 @@ fn each_day_reports_its_last_model_trained_on_its_own_data() {
         (Some(0.0), Some(7.5), Some(96.0))
     );
     assert!(r.day(5).unwrap().arm(Arm::Left).unwrap().model_id.is_none());
+}
+
+#[test]
+fn with_an_activation_log_each_day_reports_the_model_it_last_activated() {
+    use Arm::{Left, Right};
+    let mut rec = records();
+    rec.activations = vec![
+        // day 2 (the 6th): the morning's 3, the retrain 5 after the recalibration, the
+        // cumulative 6 tried, then the researcher goes back to 3
+        activation(6, Left, 3, Some(1)),
+        activation(6, Left, 5, Some(3)),
+        activation(6, Left, 6, Some(5)),
+        activation(6, Left, 3, Some(6)),
+        // day 3: the left arm goes back to day 1's model; the right takes its day's model
+        activation(7, Left, 1, Some(3)),
+        activation(7, Right, 8, None),
+        // day 4: nothing activated, so models 9 and 10 never decoded
+    ];
+    let r = Review::from_records(rec).unwrap();
+    let arm = |day: u32, a: Arm| r.day(day).unwrap().arm(a).unwrap().clone();
+    // day 1 comes before either arm's first logged activation: the earlier rule (model 1, 2)
+    for (a, id) in [(Left, 1), (Right, 2)] {
+        let d1 = arm(1, a);
+        assert_eq!(
+            (d1.headline, d1.model_id),
+            (Headline::LastTrained, Some(id))
+        );
+        assert!(d1.models.iter().all(|m| m.fate.is_none()));
+    }
+    // day 2: model 3 (87.5 %), not the rejected 5 (62.5 %) that the earlier rule would pick
+    let d2 = arm(2, Left);
+    assert_eq!(d2.headline, Headline::Activated);
+    assert_eq!((d2.model_id, d2.test_accuracy_pct), (Some(3), Some(87.5)));
+    assert_eq!(d2.confusion[0], vec![9, 3, 3, 3, 3]);
+    // 5 gave way to a newer model, 6 to an older one
+    use ModelFate::{Decoded, NotActivated, Replaced, RolledBack};
+    let fates: Vec<_> = d2.models.iter().map(|m| (m.id, m.fate)).collect();
+    assert_eq!(
+        fates,
+        vec![
+            (3, Some(Decoded)),
+            (5, Some(Replaced)),
+            (6, Some(RolledBack))
+        ]
+    );
+    // the right arm's log starts on day 3, so day 2 (no right model) keeps the earlier rule
+    assert_eq!(arm(2, Right).headline, Headline::LastTrained);
+    // day 3: the left arm decoded with day 1's model, so the day has no accuracy of its own
+    let d3 = arm(3, Left);
+    assert_eq!(d3.headline, Headline::EarlierDaysModel);
+    assert_eq!((d3.model_id, d3.test_accuracy_pct), (None, None));
+    assert!(d3.confusion.is_empty() && d3.classes.is_empty());
+    assert_eq!(d3.models[0].fate, Some(NotActivated));
+    let r3 = arm(3, Right);
+    assert_eq!((r3.headline, r3.model_id), (Headline::Activated, Some(8)));
+    // day 4: models were trained but none activated; day 5 has none at all
+    for a in [Left, Right] {
+        let d4 = arm(4, a);
+        assert_eq!((d4.headline, d4.model_id), (Headline::NoneActivated, None));
+        assert_eq!(d4.models.len(), 1);
+        assert_eq!(d4.models[0].fate, Some(NotActivated));
+        assert_eq!(arm(5, a).headline, Headline::NoneActivated);
+    }
+    // the phase means follow the headlines: left exploratory = (75 + 87.5) / 2 over 2 days
+    let left_expl = r
+        .accuracy_by_phase
+        .iter()
+        .find(|p| p.phase == Phase::Exploratory && p.arm == Left)
+        .unwrap();
+    let m = left_expl.accuracy_pct.unwrap();
+    assert!(close(m.mean, 81.25) && m.n == 2, "{m:?}");
+    let left_std = r
+        .accuracy_by_phase
+        .iter()
+        .find(|p| p.phase == Phase::Standardized && p.arm == Left)
+        .unwrap();
+    assert_eq!(left_std.accuracy_pct, None);
+    assert_eq!(
+        serde_json::to_value(Headline::EarlierDaysModel).unwrap(),
+        "earlier-days-model"
+    );
 }
 
 #[test]

@@ -9,10 +9,10 @@ use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Style;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Block, Paragraph, Tabs};
+use ratatui::widgets::{Block, Paragraph, Tabs, Wrap};
 
 use crate::review::Review;
-use crate::review::report::{DayReview, phase_name};
+use crate::review::report::{DayReview, Headline, ModelRow, phase_name};
 use crate::review::text::{self, TextTable, mean_sd};
 use crate::store::Phase;
 use crate::tui::app::Message;
@@ -344,14 +344,7 @@ impl ReviewScreen {
                             .models
                             .iter()
                             .filter(|m| Some(m.id) != a.model_id)
-                            .map(|m| {
-                                format!(
-                                    "#{} {} {} %",
-                                    m.id,
-                                    m.scope.name(),
-                                    crate::review::report::dash(m.test_accuracy_pct, 1)
-                                )
-                            })
+                            .map(model_brief)
                             .collect();
                         l.push(Line::styled(
                             format!("also that day: {}", others.join(", ")),
@@ -364,16 +357,43 @@ impl ReviewScreen {
                         format!("{} arm", a.arm.name()),
                         theme::title(),
                     ));
-                    l.push(Line::styled(
-                        "— no model trained on this day's data",
-                        theme::dim(),
-                    ));
+                    let why = match a.headline {
+                        Headline::EarlierDaysModel => {
+                            "— the arm decoded with an earlier day's model (rolled back)"
+                        }
+                        Headline::NoneActivated if !a.models.is_empty() => {
+                            "— none of this day's models was activated: an earlier day's decoded"
+                        }
+                        _ => "— no model trained on this day's data",
+                    };
+                    l.push(Line::styled(why, theme::dim()));
+                    if !a.models.is_empty() {
+                        let list: Vec<String> = a.models.iter().map(model_brief).collect();
+                        l.push(Line::styled(
+                            format!("trained that day: {}", list.join(", ")),
+                            theme::dim(),
+                        ));
+                    }
                 }
             }
             out.push((panel, l));
         }
         out
     }
+}
+
+/// "#4 today 77.5 % (rolled back)": one model of a day with what became of it.
+fn model_brief(m: &ModelRow) -> String {
+    let fate = m
+        .fate
+        .map(|f| format!(" ({})", f.name()))
+        .unwrap_or_default();
+    format!(
+        "#{} {} {} %{fate}",
+        m.id,
+        m.scope.name(),
+        crate::review::report::dash(m.test_accuracy_pct, 1)
+    )
 }
 
 impl Screen for ReviewScreen {
@@ -417,7 +437,9 @@ impl Screen for ReviewScreen {
             }
             Tab::Confusion => {
                 for (rect, lines) in self.confusion_lines(r, body) {
-                    frame.render_widget(Paragraph::new(lines), rect);
+                    // the list of the day's other models can be longer than a panel is wide
+                    let p = Paragraph::new(lines).wrap(Wrap { trim: false });
+                    frame.render_widget(p, rect);
                 }
             }
             _ => {

@@ -230,9 +230,10 @@ impl TrainingScreen {
             self.phase = Phase::Failed("no user selected".into());
             return;
         };
+        let today = ctx.setup.today;
         let result = ctx.store().and_then(|s| {
             for r in &self.stored {
-                s.set_active_model(&user, r.arm, r.model_id)
+                s.set_active_model(&user, r.arm, r.model_id, today)
                     .map_err(|e| e.to_string())?;
             }
             Ok(())
