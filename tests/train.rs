@@ -262,7 +262,10 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
         .arg(first_left.to_string())
         .args(["--day", "2026-03-02"])
         .assert()
-        .success();
+        .success()
+        .stdout(format!(
+            "left arm decodes with model {first_left} from 2026-03-02 (was {tuned_id})\n"
+        ));
     bin(d)
         .args([
             "day",
@@ -275,6 +278,31 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
         ])
         .assert()
         .success();
+    // the log, in the order of the activations: first, new, tuned, first
+    let log = json(bin(d).args([
+        "model", "log", "--user", "p1", "--arm", "left", "--format", "json",
+    ]));
+    let ids: Vec<(u64, Value)> = log
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| (e["model_id"].as_u64().unwrap(), e["previous"].clone()))
+        .collect();
+    assert_eq!(
+        ids,
+        vec![
+            (first_left, Value::Null),
+            (new_id, first_left.into()),
+            (tuned_id, new_id.into()),
+            (first_left, tuned_id.into()),
+        ]
+    );
+    assert!(
+        log.as_array()
+            .unwrap()
+            .iter()
+            .all(|e| e["date"] == "2026-03-02")
+    );
     let review = json(bin(d).args(["review", "--user", "p1", "--format", "json"]));
     let left_day = review["days"][0]["arms"]
         .as_array()

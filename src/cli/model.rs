@@ -1,4 +1,5 @@
-//! `myoteleop model list|activate`: the stored models of a user and rollback to an earlier one.
+//! `myoteleop model list|activate|log`: the stored models of a user, rollback to an earlier
+//! one, and the log of which model each arm decoded with from which day.
 
 use anyhow::bail;
 use clap::{Args, Subcommand};
@@ -16,6 +17,9 @@ pub enum ModelCommand {
     List(ListArgs),
     /// Makes a stored model the one an arm decodes with (rollback = activate an earlier id).
     Activate(ActivateArgs),
+    /// Every activation, by day: which model each arm decoded with from when (the review
+    /// headlines a day with its last).
+    Log(ListArgs),
 }
 
 #[derive(Debug, Args)]
@@ -95,13 +99,46 @@ pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
                 }
             }
         }
+        ModelCommand::Log(a) => {
+            if store.user(&a.user)?.is_none() {
+                bail!("no user '{}' in the database", a.user);
+            }
+            let log: Vec<_> = store
+                .model_activations(&a.user, None)?
+                .into_iter()
+                .filter(|e| a.arm.is_none_or(|arm| Arm::from(arm) == e.arm))
+                .collect();
+            match a.format {
+                OutputFormat::Json => println!("{}", serde_json::to_string_pretty(&log)?),
+                OutputFormat::Table if log.is_empty() => println!(
+                    "no model activations logged for '{}' (databases before schema v6 did not \
+                     log them)",
+                    a.user
+                ),
+                OutputFormat::Table => {
+                    for e in &log {
+                        let was = e
+                            .previous
+                            .map(|p| format!(" (was {p})"))
+                            .unwrap_or_default();
+                        println!(
+                            "{}  {:<5}  model {:>4}{was:<10}  at {}",
+                            e.date,
+                            e.arm.name(),
+                            e.model_id,
+                            e.at_utc
+                        );
+                    }
+                }
+            }
+        }
         ModelCommand::Activate(a) => {
             let day = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
             let prev = store.set_active_model(&a.user, a.arm.into(), a.id, day)?;
             let arm = Arm::from(a.arm).name();
             match prev {
-                Some(p) => println!("{arm} arm now decodes with model {} (was {p})", a.id),
-                None => println!("{arm} arm now decodes with model {}", a.id),
+                Some(p) => println!("{arm} arm decodes with model {} from {day} (was {p})", a.id),
+                None => println!("{arm} arm decodes with model {} from {day}", a.id),
             }
         }
     }
