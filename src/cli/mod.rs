@@ -80,7 +80,7 @@ pub enum Command {
     Vocab(vocab::VocabArgs),
     /// Trains the day's per-arm gesture CNNs and prints accuracy and confusion matrices.
     Train(train::TrainArgs),
-    /// Lists a user's stored models; activates one (rollback).
+    /// Lists a user's stored models; activates one (rollback); shows which decoded on which day.
     #[command(subcommand)]
     Model(model::ModelCommand),
     /// Learned automatic mode switching (RBF SVM on distance and alignment to the goal):
