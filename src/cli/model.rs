@@ -100,9 +100,7 @@ pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
             }
         }
         ModelCommand::Log(a) => {
-            if store.user(&a.user)?.is_none() {
-                bail!("no user '{}' in the database", a.user);
-            }
+            // an unknown user is the store's "no user '…' in the database"
             let log: Vec<_> = store
                 .model_activations(&a.user, None)?
                 .into_iter()

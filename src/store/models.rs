@@ -206,6 +206,19 @@ impl Store {
         id: ModelId,
     ) -> Result<Option<(ModelRecord, Vec<u8>)>, StoreError> {
         self.require_user(user)?;
+        Ok(self
+            .stored_model(user, arm, id)?
+            .map(|(record, value, weights_at)| (record, value[weights_at..].to_vec())))
+    }
+
+    /// A model's decoded record, its stored value and where the weights start in it: the
+    /// record without copying the weights.
+    fn stored_model(
+        &self,
+        user: &str,
+        arm: Arm,
+        id: ModelId,
+    ) -> Result<Option<(ModelRecord, sled::IVec, usize)>, StoreError> {
         let key = schema::model_key(user, arm, id);
         let Some(v) = self.inner.models.get(&key).map_err(|e| self.db_err(e))? else {
             return Ok(None);
@@ -216,7 +229,8 @@ impl Store {
             key: render(),
         })?;
         let record: ModelRecord = schema::decode("model", render, meta)?;
-        Ok(Some((record, weights.to_vec())))
+        let weights_at = v.len() - weights.len();
+        Ok(Some((record, v, weights_at)))
     }
 
     /// Makes a stored model the one this arm decodes with from `date` on (also how a rollback
@@ -232,7 +246,10 @@ impl Store {
     ) -> Result<Option<ModelId>, StoreError> {
         schema::check_date(date)?;
         let _g = self.lock();
-        let Some((record, _)) = self.model(user, arm, id)? else {
+        let mut u = self
+            .user(user)?
+            .ok_or_else(|| StoreError::UnknownUser { id: user.into() })?;
+        let Some((record, ..)) = self.stored_model(user, arm, id)? else {
             return Err(StoreError::Invalid(format!(
                 "user '{user}' has no {} arm model {id}",
                 arm.name()
@@ -245,9 +262,6 @@ impl Store {
                 record.date
             )));
         }
-        let mut u = self
-            .user(user)?
-            .ok_or_else(|| StoreError::UnknownUser { id: user.into() })?;
         let previous = u.active_model.insert(arm, id);
         let user_value = schema::encode("user", &u)?;
         let entry = ModelActivation {
