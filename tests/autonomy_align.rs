@@ -299,3 +299,62 @@ fn an_unsure_detection_assists_less() {
     assert!((w(&unsure) - 0.5 * w(&sure)).abs() < 1e-9);
     assert_eq!(w(&none), 0.0);
 }
+
+#[test]
+fn alignment_pauses_while_contacts_are_doubtful_and_an_explicit_stop_drops_it() {
+    use myoteleop::autonomy::assist::AlignState;
+    use myoteleop::autonomy::collision::MonitorConfig;
+    use myoteleop::autonomy::{Condition, SharedAutonomy};
+    let (seed, dheading, dlift) = START_OFFSETS[0];
+    let (mut sim, _) = at_the_side_table(seed, dheading, dlift);
+    let mut a = SharedAutonomy::new(
+        Condition::Align,
+        MonitorConfig::default(),
+        MotionSpeeds::default(),
+        seed,
+    );
+    assert!(matches!(
+        a.request_align("cup with straw", &sim),
+        AlignState::Aligning { .. }
+    ));
+    let heading = |s: &SimRobot| s.state().base.heading_rad;
+    let start = heading(&sim);
+    let mut t = 0.0;
+    let mut run = |a: &mut SharedAutonomy, sim: &mut SimRobot, secs: f64| {
+        let mut moved = false;
+        for _ in 0..(secs / 0.04).round() as usize {
+            t += 0.04;
+            // the user rests: no command of theirs
+            if let Some(cmd) = a.step(t, None, &*sim, true) {
+                moved |= Dof::ALL
+                    .iter()
+                    .any(|&d| cmd.get(d).is_some_and(|v| v != 0.0));
+                sim.command(&cmd).unwrap();
+            }
+            sim.advance_to(t).unwrap();
+        }
+        moved
+    };
+    // an arm held at Rest for bad contacts: the user could not object, nothing moves
+    a.set_contacts_doubtful(true);
+    assert!(
+        !run(&mut a, &mut sim, 1.0),
+        "alignment moved with contacts in doubt"
+    );
+    assert_eq!(heading(&sim), start);
+    assert!(matches!(a.align_state(), AlignState::Aligning { .. }));
+    // contacts good again: the request the user made goes on
+    a.set_contacts_doubtful(false);
+    assert!(run(&mut a, &mut sim, 0.4));
+    assert_ne!(heading(&sim), start);
+    // the clinician's stop (or the watchdog) drops it: nothing moves on its own afterwards
+    a.cancel_all();
+    assert!(matches!(a.align_state(), AlignState::Idle));
+    let stopped = heading(&sim);
+    sim.stop();
+    assert!(!run(&mut a, &mut sim, 1.0));
+    assert!(
+        (heading(&sim) - stopped).abs() < 0.02,
+        "only coasting to a stop"
+    );
+}

@@ -192,6 +192,44 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
     let p = dir.path();
     let out = p.join("windows.csv");
     std::fs::write(&out, "precious").unwrap();
+    // an existing output is replaced only when asked, and never by its own input; below,
+    // with --force, bad input still leaves it as it was
+    let rec = p.join("rec.rhd");
+    bin(p)
+        .args(["simulate", "--seconds", "0.5", "--out"])
+        .arg(&rec)
+        .assert()
+        .success();
+    let e = fails(
+        bin(p)
+            .args(["process", "--input"])
+            .arg(&rec)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        e.contains("windows.csv exists; nothing was written (pass --force"),
+        "{e}"
+    );
+    let e = fails(
+        bin(p)
+            .args(["process", "--force", "--input"])
+            .arg(&rec)
+            .arg("--out")
+            .arg(&rec),
+    );
+    assert!(e.contains("is the input"), "{e}");
+    assert_eq!(
+        read_rhd(&rec).unwrap().n_channels(),
+        256,
+        "the recording is intact"
+    );
+    let e = fails(
+        bin(p)
+            .args(["simulate", "--seconds", "0.5", "--out"])
+            .arg(&rec),
+    );
+    assert!(e.contains("rec.rhd exists"), "{e}");
 
     let not_rhd = p.join("bad.rhd");
     std::fs::write(&not_rhd, [0u8; 64]).unwrap();
@@ -200,7 +238,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(&not_rhd)
             .arg("--out")
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(
         e.contains("bad.rhd") && e.to_lowercase().contains("magic"),
@@ -214,7 +253,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(&ragged)
             .args(["--channels", "2", "--rate", "4000", "--out"])
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(
         e.contains("ragged.f32") && e.contains("whole number of frames"),
@@ -226,7 +266,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(&ragged)
             .args(["--channels", "7", "--rate", "0", "--out"])
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(e.contains("--rate") && e.contains("positive"), "{e}");
 
@@ -235,7 +276,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(&ragged)
             .args(["--rate", "4000", "--out"])
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(e.contains("--channels"), "{e}");
 
@@ -255,7 +297,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(&nan)
             .args(["--channels", "2", "--rate", "4000", "--out"])
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(
         e.contains("nan.f32") && e.contains("sample 1234 of channel 1"),
@@ -267,7 +310,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .args(["process", "--input"])
             .arg(p.join("missing.rhd"))
             .arg("--out")
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(e.contains("missing.rhd"), "{e}");
     assert_eq!(e.lines().count(), 1, "one line: {e}");
@@ -290,7 +334,8 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
                 "55",
                 "--out",
             ])
-            .arg(&out),
+            .arg(&out)
+            .arg("--force"),
     );
     assert!(e.contains("60 or 50"), "{e}");
 

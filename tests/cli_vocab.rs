@@ -165,7 +165,7 @@ fn a_screening_day_gives_the_matrix_and_the_most_separable_set() {
     );
 
     // an override with its reason, stored and applied
-    let out = stdout(bin(d).args([
+    let apply = [
         "vocab",
         "--user",
         "p1",
@@ -180,7 +180,45 @@ fn a_screening_day_gives_the_matrix_and_the_most_separable_set() {
         "--reason",
         "fist is easy for her",
         "--apply",
-    ]));
+    ];
+    // the user's mode mapping drives the base with left wrist flexion and extension: it does
+    // not fit, so the vocabulary stays as it was until a mapping made for it comes along
+    let out = bin(d).args(apply).assert().failure().get_output().clone();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("the left arm's vocabulary rest, fist, pinch does not fit the mode mapping")
+            && e.contains("pass --mapping-from TEMPLATE"),
+        "{e}"
+    );
+    let users = stdout(bin(d).args(["user", "list"]));
+    assert!(users.contains("left 5, right 3"), "{users}");
+    // a template whose left bindings are fist and pinch (the study's, re-bound)
+    let mut t: toml::Value =
+        toml::from_str(&std::fs::read_to_string(repo("profiles/study-participant.toml")).unwrap())
+            .unwrap();
+    t["vocabulary"]["left"] = toml::Value::try_from(["rest", "fist", "pinch"]).unwrap();
+    let mapping = t["mapping"].as_array_mut().unwrap();
+    mapping.retain(|b| {
+        b["arm"].as_str() != Some("left")
+            || matches!(
+                b["gesture"].as_str(),
+                Some("wrist-flexion" | "wrist-extension")
+            )
+    });
+    for b in mapping
+        .iter_mut()
+        .filter(|b| b["arm"].as_str() == Some("left"))
+    {
+        let g = if b["gesture"].as_str() == Some("wrist-flexion") {
+            "fist"
+        } else {
+            "pinch"
+        };
+        b["gesture"] = toml::Value::from(g);
+    }
+    let template = d.join("fist-pinch.toml");
+    std::fs::write(&template, toml::to_string(&t).unwrap()).unwrap();
+    let out = stdout(bin(d).args(apply).arg("--mapping-from").arg(&template));
     let j: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(strings(&j["chosen"]["gestures"]), ["rest", "fist", "pinch"]);
     assert_eq!(j["applied"], true);

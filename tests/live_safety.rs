@@ -215,12 +215,37 @@ fn always_flexion(dir: &std::path::Path, faults: bool) -> Flexion {
 /// sleeves with or without faulty contacts (four on each arm; no donning check that day).
 fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
     let dir = tempfile::tempdir().unwrap();
+    let trial = three_second_trial(
+        always_flexion(dir.path(), faults),
+        Arc::new(myoteleop::clock::ManualClock::new()),
+        TimeBase::Lockstep,
+        AcquisitionConfig {
+            drop_backlog: false,
+            ..AcquisitionConfig::default()
+        },
+    );
+    // nothing moves before the contacts have been judged once (the first half second)
+    assert!(
+        trial.commands.iter().all(|c| c.at_ms >= 500.0),
+        "a command before the first contact verdict: {:?}",
+        trial.commands.first()
+    );
+    trial
+}
+
+/// A 3 s turn-off-light trial of `f` with `time` on `clock`, to its stored record.
+fn three_second_trial(
+    f: Flexion,
+    clock: Arc<dyn myoteleop::clock::Clock>,
+    time: TimeBase,
+    acquisition: AcquisitionConfig,
+) -> TaskTrialRecord {
     let Flexion {
         store,
         date,
         sleeves,
         per_arm,
-    } = always_flexion(dir.path(), faults);
+    } = f;
     let (tx, rx) = mpsc::channel();
     let runner = LiveRunner::start(
         LiveSetup {
@@ -229,12 +254,9 @@ fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
             date,
             source: Box::new(sleeves),
             pilot: None,
-            clock: Arc::new(myoteleop::clock::ManualClock::new()),
-            time: TimeBase::Lockstep,
-            acquisition: AcquisitionConfig {
-                drop_backlog: false,
-                ..AcquisitionConfig::default()
-            },
+            clock,
+            time,
+            acquisition,
             classifiers: BuiltClassifiers {
                 per_arm,
                 description: BTreeMap::new(),
@@ -261,12 +283,6 @@ fn trial_with_contacts(faults: bool) -> TaskTrialRecord {
         other => panic!("{other:?}"),
     };
     runner.join();
-    // nothing moves before the contacts have been judged once (the first half second)
-    assert!(
-        trial.commands.iter().all(|c| c.at_ms >= 500.0),
-        "a command before the first contact verdict: {:?}",
-        trial.commands.first()
-    );
     *trial
 }
 
@@ -394,4 +410,59 @@ fn a_motion_test_decodes_through_the_contact_gate_and_keeps_for_how_long_it_held
             c.test_s
         );
     }
+}
+
+/// [`AlwaysFlexion`] taking `delay` for every window (a decoder slower than the stream).
+struct SlowFlexion(AlwaysFlexion, Duration);
+impl GestureClassifier for SlowFlexion {
+    fn classes(&self) -> &[Gesture] {
+        self.0.classes()
+    }
+    fn probabilities(&self, w: &[f32], out: &mut [f32]) {
+        std::thread::sleep(self.1);
+        self.0.probabilities(w, out)
+    }
+}
+
+/// A 3 s trial paced by the wall clock, whose decoder takes `delay` per window and arm.
+fn paced_trial(delay: Duration) -> TaskTrialRecord {
+    let dir = tempfile::tempdir().unwrap();
+    let mut f = always_flexion(dir.path(), false);
+    f.per_arm = std::mem::take(&mut f.per_arm)
+        .into_iter()
+        .map(|(arm, c)| {
+            let slow: Box<dyn GestureClassifier> =
+                Box::new(SlowFlexion(AlwaysFlexion(c.classes().to_vec()), delay));
+            (arm, slow)
+        })
+        .collect();
+    three_second_trial(
+        f,
+        Arc::new(SystemClock::new()),
+        TimeBase::Paced,
+        AcquisitionConfig::default(),
+    )
+}
+
+#[test]
+fn decisions_that_arrive_late_move_nothing_and_the_watchdog_stops_the_robot() {
+    // a decoder that keeps up: the gesture drives
+    let keeps_up = paced_trial(Duration::ZERO);
+    assert!(!keeps_up.commands.is_empty(), "{keeps_up:?}");
+    // one three times slower than the stream (120 ms for each 40 ms stride): its decisions
+    // fall further behind with every stride; acting on them would replay the past
+    let behind = paced_trial(Duration::from_millis(60));
+    assert!(
+        behind.commands.is_empty(),
+        "a command from a late decision: {:?}",
+        behind.commands.first()
+    );
+    assert!(
+        behind
+            .stops
+            .iter()
+            .any(|s| s.reason == StopReason::Watchdog),
+        "{:?}",
+        behind.stops
+    );
 }

@@ -189,6 +189,53 @@ fn a_bad_csv_is_one_line_naming_file_line_and_value() {
         .get_output()
         .clone();
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a mode-switch model"));
+    // hyperparameters that train nothing useful, an empty evaluation set, a user that is not
+    let fails = |c: &mut assert_cmd::Command| {
+        String::from_utf8_lossy(&c.assert().failure().get_output().stderr).into_owned()
+    };
+    for (flag, v) in [
+        ("--c", "nan"),
+        ("--c", "0"),
+        ("--gamma", "inf"),
+        ("--gamma", "1e300"),
+    ] {
+        let e = fails(
+            bin(dir.path())
+                .args(["modeswitch", "train", "--demos"])
+                .arg(fixture("train.csv"))
+                .arg("--out")
+                .arg(dir.path().join("m.json"))
+                .args([flag, v]),
+        );
+        assert!(
+            e.contains(&format!("{flag} ")) && e.contains("must be a number above 0"),
+            "{e}"
+        );
+    }
+    assert!(!dir.path().join("m.json").exists());
+    let good = dir.path().join("good.json");
+    bin(dir.path())
+        .args(["modeswitch", "train", "--demos"])
+        .arg(fixture("train.csv"))
+        .arg("--out")
+        .arg(&good)
+        .assert()
+        .success();
+    std::fs::write(&bad, "distance,alignment,mode\n").unwrap();
+    let e = fails(
+        bin(dir.path())
+            .args(["modeswitch", "eval", "--model"])
+            .arg(&good)
+            .arg("--demos")
+            .arg(&bad),
+    );
+    assert!(e.contains("bad.csv: no samples to evaluate on"), "{e}");
+    let e = fails(
+        bin(dir.path())
+            .args(["modeswitch", "demos", "--user", "nobody", "--out"])
+            .arg(dir.path().join("d.csv")),
+    );
+    assert!(e.contains("no user 'nobody'"), "{e}");
 }
 
 #[test]

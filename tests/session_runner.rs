@@ -26,6 +26,36 @@ fn quick_mvc() -> Protocol {
     Protocol::parse(Path::new("mvc.toml"), &text).unwrap()
 }
 
+/// User P1's quick MVC session on `date` with the simulated sleeves at 100× (`resume`: continue
+/// the day's unfinished one).
+fn quick_mvc_session(
+    store: &Store,
+    paths: &DataPaths,
+    date: chrono::NaiveDate,
+    resume: bool,
+) -> RunnerSetup {
+    let sleeves = SimulatedSleeves::new(SleevesConfig::demo(3)).unwrap();
+    let control = sleeves.control();
+    RunnerSetup {
+        store: store.clone(),
+        paths: paths.clone(),
+        user: "P1".into(),
+        protocol: quick_mvc(),
+        date,
+        resume,
+        source: Box::new(sleeves),
+        sim: Some((control, FollowerConfig::default())),
+        clock: Arc::new(ScaledClock::new(100.0)),
+        acquisition: AcquisitionConfig {
+            drop_backlog: false,
+            ..AcquisitionConfig::default()
+        },
+        auto_redo: false,
+        online_accuracy: Default::default(),
+        record_raw: !resume,
+    }
+}
+
 #[test]
 fn a_ui_that_goes_away_leaves_the_session_in_progress_with_its_trials() {
     let dir = tempfile::tempdir().unwrap();
@@ -35,30 +65,11 @@ fn a_ui_that_goes_away_leaves_the_session_in_progress_with_its_trials() {
     store
         .create_user(&User::from_template("P1", "P1", &t, "2026-12-14T00:00:00Z".into()).unwrap())
         .unwrap();
-    let sleeves = SimulatedSleeves::new(SleevesConfig::demo(3)).unwrap();
-    let control = sleeves.control();
     let date = chrono::NaiveDate::from_ymd_opt(2026, 12, 14).unwrap();
     let completed = Arc::new(AtomicUsize::new(0));
     let seen = completed.clone();
     let runner = SessionRunner::start(
-        RunnerSetup {
-            store: store.clone(),
-            paths: paths.clone(),
-            user: "P1".into(),
-            protocol: quick_mvc(),
-            date,
-            resume: false,
-            source: Box::new(sleeves),
-            sim: Some((control, FollowerConfig::default())),
-            clock: Arc::new(ScaledClock::new(100.0)),
-            acquisition: AcquisitionConfig {
-                drop_backlog: false,
-                ..AcquisitionConfig::default()
-            },
-            auto_redo: false,
-            online_accuracy: Default::default(),
-            record_raw: true,
-        },
+        quick_mvc_session(&store, &paths, date, false),
         // the "UI" stops listening right after the first stored trial
         move |u| {
             if let RunnerUpdate::Engine {
@@ -90,6 +101,34 @@ fn a_ui_that_goes_away_leaves_the_session_in_progress_with_its_trials() {
         "1 s kept = 24 windows"
     );
     // the MVC reference of the stored trial reached the user record
-    let u = store.user("P1").unwrap().unwrap();
+    let mut u = store.user("P1").unwrap().unwrap();
     assert!(u.mvc_reference_uv.values().any(|m| !m.is_empty()));
+
+    // the vocabulary changes before the session is resumed: its plan would not be the
+    // session's, so it is refused and the stored trial stays as it was
+    let started_with = sessions[0].gestures.clone();
+    u.vocabulary.insert(
+        myoteleop::signal::Arm::Left,
+        vec![
+            myoteleop::gesture::Gesture::Rest,
+            myoteleop::gesture::Gesture::Fist,
+        ],
+    );
+    store.update_user(&u).unwrap();
+    let e = SessionRunner::start(quick_mvc_session(&store, &paths, date, true), |_| true)
+        .err()
+        .expect("refused");
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!(
+            "session {} was started with the gestures",
+            sessions[0].id
+        )) && msg.contains("cannot be resumed: start a new session"),
+        "{msg}"
+    );
+    let after = store.sessions("P1", Some(date)).unwrap();
+    assert_eq!(after.len(), 1);
+    assert_eq!(after[0].gestures, started_with);
+    assert_eq!(after[0].status, SessionStatus::InProgress);
+    assert_eq!(store.trials(after[0].id).unwrap().len(), 1);
 }

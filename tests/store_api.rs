@@ -243,29 +243,29 @@ fn trials_need_a_session_in_progress() {
 fn a_new_database_is_the_current_version_and_a_newer_one_is_refused() {
     let (_d, path, s) = temp_store();
     drop(s);
-    assert_eq!(SCHEMA_VERSION, 6);
+    assert_eq!(SCHEMA_VERSION, 7);
     {
         let db = raw_sled(&path);
         let meta = db.open_tree("meta").unwrap();
         assert_eq!(
             meta.get("schema_version").unwrap().unwrap().as_ref(),
-            6u32.to_be_bytes()
+            7u32.to_be_bytes()
         );
-        meta.insert("schema_version", &7u32.to_be_bytes()).unwrap();
+        meta.insert("schema_version", &8u32.to_be_bytes()).unwrap();
         db.flush().unwrap();
     }
     let e = Store::open(&path).unwrap_err();
     assert!(matches!(
         e,
         StoreError::NewerSchema {
-            found: 7,
-            supported: 6,
+            found: 8,
+            supported: 7,
             ..
         }
     ));
     let msg = e.to_string();
     assert!(
-        msg.contains("database schema v7 is newer than this myoteleop (v6); upgrade myoteleop"),
+        msg.contains("database schema v8 is newer than this myoteleop (v7); upgrade myoteleop"),
         "{msg}"
     );
     assert!(msg.contains(&path.display().to_string()), "{msg}");
@@ -363,6 +363,51 @@ fn the_database_folder_is_0700_and_its_files_0600() {
         }
     }
     assert!(files >= 2, "sled's db and conf files");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_path_that_is_not_a_database_is_refused_and_left_as_it_was() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    // a folder of the user's own files (a script, say): nothing written, nothing chmodded
+    let scripts = dir.path().join("scripts");
+    std::fs::create_dir(&scripts).unwrap();
+    let script = scripts.join("run.sh");
+    std::fs::write(&script, "#!/bin/sh\n").unwrap();
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::fs::set_permissions(&scripts, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let e = Store::open(&scripts).unwrap_err();
+    assert!(matches!(e, StoreError::NotADatabase { .. }), "{e}");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{} is a folder of other files, not a myoteleop database; give --db a new or empty \
+             folder, or an existing myoteleop database",
+            scripts.display()
+        )
+    );
+    assert_eq!((mode(&script), mode(&scripts)), (0o755, 0o755));
+    assert_eq!(std::fs::read_dir(&scripts).unwrap().count(), 1);
+    // a file
+    let e = Store::open(&script).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("run.sh is a file, not a myoteleop database"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read_to_string(&script).unwrap(), "#!/bin/sh\n");
+    // an empty folder is a new database; a database keeps a stranger's file as it was
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    drop(Store::open(&empty).unwrap());
+    let note = empty.join("README.txt");
+    std::fs::write(&note, "notes").unwrap();
+    std::fs::set_permissions(&note, std::fs::Permissions::from_mode(0o644)).unwrap();
+    drop(Store::open(&empty).unwrap());
+    assert_eq!(mode(&note), 0o644);
+    assert_eq!(mode(&empty.join("db")), 0o600);
 }
 
 #[test]

@@ -69,12 +69,16 @@ fn models_round_trip_and_an_earlier_one_can_be_reactivated() {
     assert!(s.model("p01", Arm::Right, a).unwrap().is_none());
 
     let day2 = date(2025, 3, 2);
-    assert_eq!(s.set_active_model("p01", Arm::Left, b, day2).unwrap(), None);
     assert_eq!(
-        s.set_active_model("p01", Arm::Left, a, day2).unwrap(),
+        s.set_active_model("p01", Arm::Left, b, day2, None).unwrap(),
+        None
+    );
+    assert_eq!(
+        s.set_active_model("p01", Arm::Left, a, day2, Some(" b misfired "))
+            .unwrap(),
         Some(b)
     );
-    s.set_active_model("p01", Arm::Right, c, date(2025, 3, 3))
+    s.set_active_model("p01", Arm::Right, c, date(2025, 3, 3), None)
         .unwrap();
     let active = s.active_models("p01").unwrap();
     assert_eq!(active[&Arm::Left].0.id, a);
@@ -105,6 +109,9 @@ fn models_round_trip_and_an_earlier_one_can_be_reactivated() {
         log.iter()
             .all(|e| e.user == "p01" && e.at_utc.ends_with('Z'))
     );
+    // the reason, trimmed, with its activation only
+    let reasons: Vec<_> = log.iter().map(|e| e.reason.as_deref()).collect();
+    assert_eq!(reasons, vec![None, Some("b misfired"), None]);
     assert_eq!(s.model_activations("p01", Some(day2)).unwrap().len(), 2);
     assert!(
         s.model_activations("p01", Some(date(2025, 3, 1)))
@@ -129,7 +136,7 @@ fn bad_model_requests_are_clear_errors() {
     one_class.classes.truncate(1);
     assert!(s.add_model(one_class, b"w").is_err());
     let e = s
-        .set_active_model("p01", Arm::Right, 42, date(2025, 3, 1))
+        .set_active_model("p01", Arm::Right, 42, date(2025, 3, 1), None)
         .unwrap_err();
     assert!(e.to_string().contains("no right arm model 42"), "{e}");
     assert!(s.models("p01", None).unwrap().is_empty());
@@ -137,7 +144,7 @@ fn bad_model_requests_are_clear_errors() {
     // a model cannot decode on a day before the one it was trained for; nothing is written
     let m = s.add_model(record("p01", Arm::Left, 5, 0.5), b"w").unwrap();
     let e = s
-        .set_active_model("p01", Arm::Left, m, date(2025, 3, 4))
+        .set_active_model("p01", Arm::Left, m, date(2025, 3, 4), None)
         .unwrap_err();
     assert_eq!(
         e.to_string(),
@@ -146,16 +153,56 @@ fn bad_model_requests_are_clear_errors() {
              the day it would decode for"
         )
     );
-    assert!(
-        !s.user("p01")
-            .unwrap()
-            .unwrap()
-            .active_model
-            .contains_key(&Arm::Left)
-    );
-    assert!(s.model_activations("p01", None).unwrap().is_empty());
+    let nothing_written = || {
+        assert!(
+            !s.user("p01")
+                .unwrap()
+                .unwrap()
+                .active_model
+                .contains_key(&Arm::Left)
+        );
+        assert!(s.model_activations("p01", None).unwrap().is_empty());
+    };
+    nothing_written();
+    // a blank, overlong or multi-line reason is refused, and nothing is written
+    let day = date(2025, 3, 5);
+    for (reason, says) in [
+        ("  ", "reason is empty"),
+        (&"x".repeat(501)[..], "501 characters long; at most 500"),
+        ("first line\nsecond", "control character"),
+    ] {
+        let e = s
+            .set_active_model("p01", Arm::Left, m, day, Some(reason))
+            .unwrap_err();
+        assert!(e.to_string().contains(says), "{e}");
+    }
+    nothing_written();
     let e = s
-        .set_active_model("nobody", Arm::Left, m, date(2025, 3, 5))
+        .set_active_model("nobody", Arm::Left, m, date(2025, 3, 5), None)
         .unwrap_err();
     assert!(matches!(e, StoreError::UnknownUser { .. }), "{e}");
+}
+
+#[test]
+fn a_model_for_other_gestures_than_the_vocabulary_does_not_decode() {
+    use myoteleop::learn::{ClassifierChoice, build_classifiers};
+    let (_d, _p, s) = temp_store();
+    let mut u = user("p01");
+    u.active_model.clear();
+    s.create_user(&u).unwrap();
+    // trained for rest, wrist flexion and extension; the left vocabulary has five gestures
+    let m = s.add_model(record("p01", Arm::Left, 1, 0.9), b"w").unwrap();
+    s.set_active_model("p01", Arm::Left, m, date(2025, 3, 1), None)
+        .unwrap();
+    let e = build_classifiers(ClassifierChoice::Cnn, &s, "p01", date(2025, 3, 1)).unwrap_err();
+    let msg = e.to_string();
+    let vocabulary: Vec<&str> = u.vocabulary[&Arm::Left].iter().map(|g| g.name()).collect();
+    assert!(
+        msg.starts_with(&format!(
+            "the left arm's active model {m} decodes rest, wrist-flexion, wrist-extension, but \
+             p01's left arm vocabulary is {}:",
+            vocabulary.join(", ")
+        )),
+        "{msg}"
+    );
 }

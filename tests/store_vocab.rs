@@ -101,9 +101,27 @@ fn applying_a_decision_sets_the_arm_vocabulary_only() {
     let u = user("p01");
     s.create_user(&u).unwrap();
     let d = decision("p01", date(2025, 3, 1));
-    let stored = s.apply_vocab_decision(&d).unwrap();
+    // the user's mapping binds left gestures the new vocabulary drops: refused, nothing written
+    let e = s.apply_vocab_decision(&d, None).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with(
+            "the left arm's vocabulary rest, wrist-flexion does not fit the mode mapping ("
+        ) && msg.contains(
+            "binds wrist-extension on the left arm, which is not in that arm's vocabulary"
+        ) && msg.ends_with("apply it with a mapping made for it"),
+        "{msg}"
+    );
+    assert_eq!(s.user("p01").unwrap().unwrap(), u);
+    // with a mapping made for it (the left arm keeps only its wrist-flexion bindings)
+    let mut fitting = u.mapping.clone();
+    fitting
+        .bindings
+        .retain(|b| b.arm != Arm::Left || d.chosen.contains(&b.gesture));
+    let stored = s.apply_vocab_decision(&d, Some(&fitting)).unwrap();
     assert_eq!(stored.vocabulary[&Arm::Left], d.chosen);
     assert_eq!(stored.vocabulary[&Arm::Right], u.vocabulary[&Arm::Right]);
+    assert_eq!(stored.mapping, fitting);
     assert_eq!(s.user("p01").unwrap().unwrap(), stored);
 }
 

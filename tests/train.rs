@@ -198,11 +198,25 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
     let before = active(&models);
     assert_eq!(before.len(), 2, "one active model per arm: {models}");
     assert!(before.contains(&first_left) && !before.contains(&new_id));
-    // a model cannot decode on a day before its data's
+    // a past day needs a reason: it changes which model that day's review reports
     let out = bin(d)
         .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
         .arg(new_id.to_string())
         .args(["--day", "2026-03-01"])
+        .assert()
+        .failure()
+        .get_output()
+        .clone();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--day 2026-03-01 is before today") && e.contains("say why with --reason"),
+        "{e}"
+    );
+    // a model cannot decode on a day before its data's
+    let out = bin(d)
+        .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
+        .arg(new_id.to_string())
+        .args(["--day", "2026-03-01", "--reason", "entered late"])
         .assert()
         .failure()
         .get_output()
@@ -217,7 +231,12 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
     bin(d)
         .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
         .arg(new_id.to_string())
-        .args(["--day", "2026-03-02"])
+        .args([
+            "--day",
+            "2026-03-02",
+            "--reason",
+            "entered after the session",
+        ])
         .assert()
         .success();
     let models = json(bin(d).args(["model", "list", "--user", "p1", "--format", "json"]));
@@ -260,7 +279,12 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
     bin(d)
         .args(["model", "activate", "--user", "p1", "--arm", "left", "--id"])
         .arg(first_left.to_string())
-        .args(["--day", "2026-03-02"])
+        .args([
+            "--day",
+            "2026-03-02",
+            "--reason",
+            "  fine-tuned model misfired on fist ",
+        ])
         .assert()
         .success()
         .stdout(format!(
@@ -303,6 +327,51 @@ fn models_are_stored_one_active_per_arm_and_an_earlier_one_can_be_reactivated() 
             .iter()
             .all(|e| e["date"] == "2026-03-02")
     );
+    // the reasons given, trimmed; training's own activations give none
+    let reasons: Vec<Value> = log
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["reason"].clone())
+        .collect();
+    assert_eq!(
+        reasons,
+        vec![
+            Value::Null,
+            "entered after the session".into(),
+            Value::Null,
+            "fine-tuned model misfired on fist".into(),
+        ]
+    );
+    let log_table = bin(d)
+        .args(["model", "log", "--user", "p1", "--arm", "left"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let log_table = String::from_utf8_lossy(&log_table);
+    assert!(
+        log_table.contains("because: fine-tuned model misfired on fist"),
+        "{log_table}"
+    );
+    // the export carries the log
+    let export = d.join("export");
+    bin(d)
+        .args(["export", "--user", "p1", "--out"])
+        .arg(&export)
+        .assert()
+        .success();
+    let profile: Value =
+        serde_json::from_str(&std::fs::read_to_string(export.join("profile.json")).unwrap())
+            .unwrap();
+    let exported: Vec<&Value> = profile["model_activations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["arm"] == "left")
+        .collect();
+    assert_eq!(exported, log.as_array().unwrap().iter().collect::<Vec<_>>());
     let review = json(bin(d).args(["review", "--user", "p1", "--format", "json"]));
     let left_day = review["days"][0]["arms"]
         .as_array()

@@ -175,7 +175,7 @@ fn the_review_shows_the_model_each_day_decoded_with_not_a_rejected_retrain() {
             (4, Arm::Left, 1),
         ] {
             store
-                .set_active_model("P01", arm, id, fixtures::date(day))
+                .set_active_model("P01", arm, id, fixtures::date(day), None)
                 .unwrap();
         }
     }

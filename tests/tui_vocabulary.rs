@@ -233,10 +233,14 @@ fn an_override_is_stored_with_its_reason_and_becomes_the_vocabulary() {
     assert!(!a.should_quit());
     press(&mut a, KeyCode::Enter);
     assert!(!a.vocabulary().typing_reason());
+    // the decision is on record; the user's mode mapping binds gestures the choice drops, so
+    // the vocabulary stays as it was and the notice says how to apply it with a mapping
+    let notice = a.vocabulary().notice().unwrap().to_string();
     assert!(
-        a.vocabulary().notice().unwrap().contains("stored"),
-        "{}",
-        screen(&a)
+        notice.starts_with("decision stored, vocabulary not changed: the left arm's vocabulary")
+            && notice.contains("does not fit the mode mapping")
+            && notice.contains("--mapping-from TEMPLATE"),
+        "{notice}"
     );
     let store = a.store().unwrap();
     let d = store.vocab_decisions("P01", Some(day())).unwrap();
@@ -249,7 +253,8 @@ fn an_override_is_stored_with_its_reason_and_becomes_the_vocabulary() {
     assert_eq!(d[0].override_reason.as_deref(), Some("quick fatigue"));
     assert_eq!(d[0].similarity.len(), 5);
     let u = store.user("P01").unwrap().unwrap();
-    assert_eq!(u.vocabulary[&Arm::Left], chosen);
+    assert_ne!(u.vocabulary[&Arm::Left], chosen);
+    assert_eq!(u.vocabulary[&Arm::Left].len(), 5);
     // the automatic choice needs no reason
     key(&mut a, 'a');
     press(&mut a, KeyCode::Enter);

@@ -214,6 +214,9 @@ pub struct SharedAutonomy {
     limiting: bool,
     stopping: bool,
     stats: AssistStats,
+    /// An arm's decisions are held at Rest for bad contacts: the user could not object, so
+    /// alignment does not move the robot on its own meanwhile.
+    contacts_doubtful: bool,
 }
 
 impl SharedAutonomy {
@@ -244,6 +247,25 @@ impl SharedAutonomy {
             limiting: false,
             stopping: false,
             stats: AssistStats::default(),
+            contacts_doubtful: false,
+        }
+    }
+
+    /// Whether the contact gate holds an arm at Rest now. While it does an alignment in
+    /// progress is paused (the user's own commands still pass, through the monitors); it goes
+    /// on when the contacts are good again and the user can counter-command.
+    pub fn set_contacts_doubtful(&mut self, doubtful: bool) {
+        self.contacts_doubtful = doubtful;
+    }
+
+    /// An explicit stop (the clinician's, the watchdog's, gesture control off): whatever the
+    /// autonomy was doing for the user is dropped; the user asks again if they still want it.
+    pub fn cancel_all(&mut self) {
+        if self.aligner.is_some() {
+            self.cancel_align();
+        }
+        if self.navigator.is_some() {
+            self.cancel_room();
         }
     }
 
@@ -480,7 +502,8 @@ impl SharedAutonomy {
             return None;
         }
         let state = robot.state();
-        let mut cmd = match (&self.aligner, user) {
+        let aligner = self.aligner.as_ref().filter(|_| !self.contacts_doubtful);
+        let mut cmd = match (aligner, user) {
             (Some(a), u) => {
                 let u_h = u.copied().unwrap_or(JointCommand::new(t_s + ASSIST_SLOT_S));
                 match a.command(&u_h, &state, &self.speeds) {

@@ -13,7 +13,7 @@ use crate::paths::DataPaths;
 use crate::protocol::runner::{RunnerSetup, RunnerUpdate, SessionRunner};
 use crate::protocol::{CueEvent, Protocol};
 use crate::signal::acquisition::AcquisitionConfig;
-use crate::signal::open::{FileFormat, FileSpec, open_file};
+use crate::signal::open::open_file;
 use crate::signal::{Arm, SignalSource};
 use crate::store::{SessionStatus, Store};
 use crate::study::FollowerConfig;
@@ -56,9 +56,9 @@ pub struct CollectArgs {
     /// Mains frequency to notch.
     #[arg(long, default_value = "60", value_parser = super::parse_mains, value_name = "60|50")]
     pub mains: f64,
-    /// Format of a recording source.
-    #[arg(long, value_enum)]
-    pub format: Option<FileFormat>,
+    /// How to read a recording source (raw f32 needs its channels and rate).
+    #[command(flatten)]
+    pub file: super::FileShape,
 }
 
 pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {
@@ -86,13 +86,14 @@ pub fn run(a: &CollectArgs, paths: &DataPaths) -> anyhow::Result<()> {
                 "--speed applies to the simulated sleeves only; a recording replays in real time"
             );
         }
-        let spec = FileSpec {
-            path: PathBuf::from(&a.source),
-            format: a.format,
-            channels: None,
-            rate_hz: None,
-        };
-        (open_file(&spec)?, None)
+        let path = PathBuf::from(&a.source);
+        if !path.exists() {
+            bail!(
+                "--source {}: no such file (`sim` runs the simulated sleeves)",
+                a.source
+            );
+        }
+        (open_file(&a.file.spec(path))?, None)
     };
     let clock: Arc<dyn Clock> = match a.speed {
         Some(s) => Arc::new(ScaledClock::new(s)),

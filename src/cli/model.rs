@@ -45,6 +45,10 @@ pub struct ActivateArgs {
     /// the model a day's last activation chose.
     #[arg(long)]
     pub day: Option<chrono::NaiveDate>,
+    /// Why, kept in the activation log; required when `--day` is before today, since that
+    /// changes which model an earlier day's review reports.
+    #[arg(long)]
+    pub reason: Option<String>,
 }
 
 pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
@@ -119,8 +123,13 @@ pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
                             .previous
                             .map(|p| format!(" (was {p})"))
                             .unwrap_or_default();
+                        let why = e
+                            .reason
+                            .as_ref()
+                            .map(|r| format!("  because: {r}"))
+                            .unwrap_or_default();
                         println!(
-                            "{}  {:<5}  model {:>4}{was:<10}  at {}",
+                            "{}  {:<5}  model {:>4}{was:<10}  at {}{why}",
                             e.date,
                             e.arm.name(),
                             e.model_id,
@@ -131,8 +140,17 @@ pub fn run(c: &ModelCommand, paths: &DataPaths) -> anyhow::Result<()> {
             }
         }
         ModelCommand::Activate(a) => {
-            let day = a.day.unwrap_or_else(|| chrono::Local::now().date_naive());
-            let prev = store.set_active_model(&a.user, a.arm.into(), a.id, day)?;
+            let today = chrono::Local::now().date_naive();
+            let day = a.day.unwrap_or(today);
+            if day < today && a.reason.is_none() {
+                bail!(
+                    "--day {day} is before today ({today}): activating a model for a past day \
+                     changes which model that day's review reports; say why with --reason \
+                     (kept in the activation log, see `model log`)"
+                );
+            }
+            let prev =
+                store.set_active_model(&a.user, a.arm.into(), a.id, day, a.reason.as_deref())?;
             let arm = Arm::from(a.arm).name();
             match prev {
                 Some(p) => println!("{arm} arm decodes with model {} from {day} (was {p})", a.id),

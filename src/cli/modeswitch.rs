@@ -54,6 +54,9 @@ pub struct TrainArgs {
     /// Where to write the model (JSON).
     #[arg(long, value_name = "MODEL.json")]
     pub out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
     #[arg(long, default_value_t = crate::autonomy::modeswitch::svm::PAPER_C)]
     pub c: f64,
     #[arg(long, default_value_t = crate::autonomy::modeswitch::svm::PAPER_GAMMA)]
@@ -82,6 +85,9 @@ pub struct DemosArgs {
     pub task: Option<String>,
     #[arg(long, value_name = "FILE.csv")]
     pub out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Serialize)]
@@ -95,6 +101,12 @@ pub fn run(c: &ModeswitchCommand, paths: &DataPaths) -> anyhow::Result<()> {
     match c {
         ModeswitchCommand::Tables(a) => tables(a, paths),
         ModeswitchCommand::Train(a) => {
+            super::args::check_output(&a.out, &[&a.demos], a.force)?;
+            for (flag, v) in [("--c", a.c), ("--gamma", a.gamma)] {
+                if !(v.is_finite() && v > 0.0 && v <= 1e6) {
+                    anyhow::bail!("{flag} {v} must be a number above 0 and at most 1e6");
+                }
+            }
             let set = read_features(&a.demos)?;
             let params = SvmParams {
                 c: a.c,
@@ -118,6 +130,9 @@ pub fn run(c: &ModeswitchCommand, paths: &DataPaths) -> anyhow::Result<()> {
         ModeswitchCommand::Eval(a) => {
             let m = ModeSwitchModel::load(&a.model)?;
             let set = read_features(&a.demos)?;
+            if set.x.is_empty() {
+                anyhow::bail!("{}: no samples to evaluate on", a.demos.display());
+            }
             let r = EvalResult {
                 accuracy: m.accuracy(&set.x, &set.y),
                 samples: set.x.len(),
@@ -133,8 +148,17 @@ pub fn run(c: &ModeswitchCommand, paths: &DataPaths) -> anyhow::Result<()> {
             Ok(())
         }
         ModeswitchCommand::Demos(a) => {
+            super::args::check_output(&a.out, &[], a.force)?;
             let store = Store::open(&paths.db)?;
             let demos = store.demonstrations(&a.user, a.task.as_deref())?;
+            // `modeswitch tables` stores its simulated users' demonstrations without a user
+            if demos.is_empty() && store.user(&a.user)?.is_none() {
+                anyhow::bail!(
+                    "no user '{}' in {}, and no demonstrations under that id",
+                    a.user,
+                    paths.db.display()
+                );
+            }
             if demos.is_empty() {
                 anyhow::bail!(
                     "no demonstrations of '{}' in {}",

@@ -26,6 +26,9 @@ pub struct ProcessArgs {
     /// Output CSV: `window,start_sample,ch0,…` with one row per window, RMS in µV.
     #[arg(long, value_name = "windows.csv")]
     pub out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Frames read per chunk (1 s at 4 kHz): bounded memory for any file length.
@@ -33,6 +36,7 @@ const CHUNK_FRAMES: usize = 4000;
 
 pub fn run(a: &ProcessArgs) -> anyhow::Result<()> {
     let started = Instant::now();
+    super::args::check_output(&a.out, &[&a.input], a.force)?;
     let mut source = open_file(&a.file.spec(a.input.clone()))?;
     let info = source.info().clone();
     let mut pipeline = Pipeline::new(PipelineConfig {

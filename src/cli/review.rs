@@ -49,6 +49,12 @@ pub fn run(a: &ReviewArgs, paths: &DataPaths) -> anyhow::Result<()> {
         }
         _ => {}
     }
+    if let Some(dir) = &a.out {
+        super::args::check_out_dir("--out", dir)?;
+    }
+    if let Some(dir) = &a.figures {
+        super::args::check_out_dir("--figures", dir)?;
+    }
     let review = {
         let store = Store::open(&paths.db)?;
         Review::load(&store, &a.user)?

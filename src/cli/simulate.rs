@@ -36,6 +36,9 @@ pub struct SimulateArgs {
     /// Output .rhd file.
     #[arg(long, value_name = "FILE.rhd")]
     pub out: PathBuf,
+    /// Replace `--out` if it exists.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Most seconds one call may simulate.
@@ -61,6 +64,7 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
     {
         bail!("{}: --out must name an .rhd file", a.out.display());
     }
+    super::args::check_output(&a.out, &[], a.force)?;
     let mut cfg = SleevesConfig::demo(a.seed);
     cfg.mains_hz = a.mains;
     if a.faults {

@@ -117,12 +117,13 @@ pub struct ExportArgs {
     #[arg(long)]
     pub user: String,
     /// Folder to write sessions.csv, trials.csv, windows.csv, questionnaires.csv and
-    /// profile.json into.
+    /// profile.json (the user, their days, recalibrations and model activation log) into.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
 
 pub fn export(a: &ExportArgs, paths: &DataPaths) -> anyhow::Result<()> {
+    super::args::check_out_dir("--out", &a.out)?;
     let store = Store::open(&paths.db)?;
     let s = crate::store::export_user(&store, &a.user, &a.out)
         .with_context(|| format!("exporting user {}", a.user))?;

@@ -39,6 +39,10 @@ pub struct VocabArgs {
     /// Store the decision and make the chosen set the user's vocabulary of this arm.
     #[arg(long)]
     pub apply: bool,
+    /// With --apply: take the mode mapping from this profile template (a file or a built-in
+    /// name), for a vocabulary the user's mapping was not made for.
+    #[arg(long, value_name = "TEMPLATE", requires = "apply")]
+    pub mapping_from: Option<String>,
 }
 
 pub fn run(a: &VocabArgs, paths: &DataPaths) -> anyhow::Result<()> {
@@ -127,8 +131,17 @@ pub fn run(a: &VocabArgs, paths: &DataPaths) -> anyhow::Result<()> {
                 arm.name()
             );
         }
+        let mapping = match &a.mapping_from {
+            Some(t) => Some(super::user::load_template(t)?.mapping),
+            None => None,
+        };
         store.add_vocab_decision(&decision)?;
-        store.apply_vocab_decision(&decision)?;
+        store
+            .apply_vocab_decision(&decision, mapping.as_ref())
+            .map_err(|e| match &a.mapping_from {
+                None => anyhow!("{e}: pass --mapping-from TEMPLATE (e.g. study-participant)"),
+                Some(t) => anyhow!("{e}: the mapping of template {t} does not fit either"),
+            })?;
     }
     match a.format {
         OutputFormat::Json => {

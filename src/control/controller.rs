@@ -13,8 +13,10 @@
 //! - **Safety** (on doubt, stop): no decision for `decision_timeout_ms` stops all motion
 //!   (watchdog); the clinician's stop halts until resumed; gesture control off stops and ignores
 //!   gestures; Rest on every arm while a command is still running stops at once; two arms driving
-//!   one axis in opposite directions drive neither. After any stop, motion resumes only once
-//!   every arm has decided Rest, so a gesture still held does not lurch the robot.
+//!   one axis in opposite directions drive neither. After any stop, and after any mode switch
+//!   (the chord, the operator's, automatic switching), motion resumes only once every arm has
+//!   decided Rest, so a gesture still held does not lurch the robot — after a switch it would
+//!   mean another motion (driving the base forward becomes lowering the lift).
 //! - **Release guard**: a gripper-open starts only once its gesture has been decided for the
 //!   chord's hold (`mode_switch_hold_ms`) without the chord forming. The chord's two wrist
 //!   extensions are seldom decided in the same stride, and in a mode where one of them opens the
@@ -219,6 +221,11 @@ impl Controller {
         self.mode
     }
 
+    /// How long without a decision stops the robot (the watchdog), ms.
+    pub fn decision_timeout_ms(&self) -> f64 {
+        self.timeout_ms
+    }
+
     pub fn safety(&self) -> SafetyState {
         self.safety
     }
@@ -276,6 +283,11 @@ impl Controller {
         }
         if self.running_until_ms.is_some_and(|u| u > now_ms) {
             self.stop(now_ms, StopReason::ModeChanged, out);
+        }
+        // a gesture still held means something else in the new mode: nothing moves until
+        // every arm has rested
+        if self.safety == SafetyState::Live {
+            self.safety = SafetyState::WaitingForRest;
         }
         out.push(ControlOutput::ModeChanged {
             at_ms: now_ms,
@@ -352,6 +364,9 @@ impl Controller {
             SafetyState::Watchdog | SafetyState::WaitingForRest => {
                 if all_rest {
                     self.safety = SafetyState::Live;
+                    // every hand at rest: a chord held before is released
+                    self.chord_since_ms = None;
+                    self.chord_latched = false;
                 } else {
                     self.safety = SafetyState::WaitingForRest;
                 }
@@ -682,6 +697,8 @@ mod tests {
             let mut c =
                 Controller::new(m.clone(), &StabilityParams::default(), &vocab(), 0.0).unwrap();
             c.on_operator(0.0, Operator::NextMode);
+            // after the switch every arm rests before anything moves
+            c.on_decision(0.0, &d(Rest, Rest));
             c
         };
         let opens = |out: &[ControlOutput]| {
@@ -727,11 +744,62 @@ mod tests {
         c.on_operator(410.0, Operator::NextMode);
         c.on_operator(420.0, Operator::NextMode);
         assert_eq!(c.mode(), Mode::ArmDrive);
+        c.on_decision(460.0, &d(Rest, Rest));
         let out = c.on_decision(500.0, &d(Rest, Ext));
         assert_eq!(
             commands(&out)[0].motions,
             vec![(Arm::Right, Motion::ArmExtend)]
         );
+    }
+
+    #[test]
+    fn after_any_switch_a_held_gesture_moves_nothing_until_every_arm_has_rested() {
+        // driving the base forward (left flexion in arm-drive) when automatic switching moves
+        // to arm-gripper, where the same gesture retracts the arm
+        let mut c = controller();
+        let out = c.on_decision(0.0, &d(Flex, Rest));
+        assert_eq!(
+            commands(&out)[0].motions,
+            vec![(Arm::Left, Motion::BaseForward)]
+        );
+        let out = c.switch_to(50.0, Mode::ArmGripper, SwitchSource::Auto);
+        assert!(
+            out.iter().any(|o| matches!(
+                o,
+                ControlOutput::Stop {
+                    reason: StopReason::ModeChanged,
+                    ..
+                }
+            )),
+            "{out:?}"
+        );
+        assert_eq!(c.safety(), SafetyState::WaitingForRest);
+        for k in 1..10 {
+            let out = c.on_decision(40.0 * k as f64 + 20.0, &d(Flex, Rest));
+            assert!(commands(&out).is_empty(), "{k}: {out:?}");
+        }
+        c.on_decision(420.0, &d(Rest, Rest));
+        assert_eq!(c.safety(), SafetyState::Live);
+        let out = c.on_decision(460.0, &d(Flex, Rest));
+        assert_eq!(
+            commands(&out)[0].motions,
+            vec![(Arm::Left, Motion::ArmRetract)]
+        );
+        // the chord: the hand that lets go last moves nothing in the new mode
+        let mut c = controller();
+        for k in 0..6 {
+            c.on_decision(40.0 * k as f64, &d(Ext, Ext));
+        }
+        assert_eq!(c.mode(), Mode::ArmGripper);
+        for k in 6..10 {
+            let out = c.on_decision(40.0 * k as f64, &d(Rest, Ext));
+            assert!(commands(&out).is_empty(), "{k}: {out:?}");
+        }
+        // and the operator's switch with a gesture held
+        let mut c = controller();
+        c.on_decision(0.0, &d(Flex, Rest));
+        c.on_operator(30.0, Operator::NextMode);
+        assert!(commands(&c.on_decision(80.0, &d(Flex, Rest))).is_empty());
     }
 
     #[test]

@@ -57,7 +57,8 @@ impl Default for StabilityParams {
 }
 
 impl StabilityParams {
-    /// Out-of-range values, as `(field, value, what is wrong)`.
+    /// Out-of-range values, as `(field, value, what is wrong)`; [`MAX_VOTE_WINDOW`] bounds the
+    /// vote window (a longer one would hold every decision back for more than 10 s).
     pub fn problems(&self) -> Vec<(&'static str, String, &'static str)> {
         let mut p = Vec::new();
         if !(self.ema_alpha > 0.0 && self.ema_alpha <= 1.0) {
@@ -70,8 +71,12 @@ impl StabilityParams {
                 "must be in [0, 1)",
             ));
         }
-        if self.vote_window == 0 {
-            p.push(("vote_window", "0".into(), "must be at least 1"));
+        if !(1..=MAX_VOTE_WINDOW).contains(&self.vote_window) {
+            p.push((
+                "vote_window",
+                self.vote_window.to_string(),
+                "must be 1 to 250 strides (10 s at 40 ms)",
+            ));
         }
         if self.vote_min_agree == 0 || self.vote_min_agree > self.vote_window {
             p.push((
@@ -104,6 +109,9 @@ impl StabilityParams {
         p
     }
 }
+
+/// Longest majority-vote window, strides.
+pub const MAX_VOTE_WINDOW: usize = 250;
 
 /// Why a [`StabilityFilter`] cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -418,5 +426,16 @@ mod tests {
             ..s
         };
         assert_eq!(bad.problems().len(), 2);
+        // a vote window too long to allocate is refused by name, not a crash when the filter
+        // is built
+        let huge = StabilityParams {
+            vote_window: usize::MAX,
+            ..s
+        };
+        let p = huge.problems();
+        assert_eq!(p[0].0, "vote_window", "{p:?}");
+        assert_eq!(p[0].1, usize::MAX.to_string());
+        let e = StabilityFilter::new(&huge, 3, 0).unwrap_err();
+        assert!(e.to_string().contains("vote_window"), "{e}");
     }
 }

@@ -76,6 +76,23 @@ pub enum BuildError {
         arm.name()
     )]
     NoModel { user: String, arm: Arm },
+    /// The arm's active model was trained for other gestures than the arm's vocabulary (the
+    /// vocabulary changed since, or an older model was activated): it would decode gestures
+    /// the mapping does not expect and miss ones it does.
+    #[error(
+        "the {} arm's active model {model_id} decodes {model_classes}, but {user}'s {} arm \
+         vocabulary is {vocabulary}: train models for this vocabulary (`myoteleop train --user \
+         {user}`) or activate one trained for it (`myoteleop model list --user {user}`)",
+        arm.name(),
+        arm.name()
+    )]
+    VocabularyMismatch {
+        user: String,
+        arm: Arm,
+        model_id: u64,
+        model_classes: String,
+        vocabulary: String,
+    },
     #[error(transparent)]
     Load(#[from] LoadModelError),
     #[error(transparent)]
@@ -140,6 +157,20 @@ pub fn build_classifiers(
                     user: user.id.clone(),
                     arm: *arm,
                 })?;
+                let vocabulary = &user.vocabulary[arm];
+                let same = record.classes.len() == vocabulary.len()
+                    && record.classes.iter().all(|g| vocabulary.contains(g));
+                if !same {
+                    let names =
+                        |g: &[Gesture]| g.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ");
+                    return Err(BuildError::VocabularyMismatch {
+                        user: user.id.clone(),
+                        arm: *arm,
+                        model_id: record.id,
+                        model_classes: names(&record.classes),
+                        vocabulary: names(vocabulary),
+                    });
+                }
                 let m = TrainedModel::from_stored(&record, &weights)?;
                 description.insert(
                     *arm,

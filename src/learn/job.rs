@@ -207,7 +207,7 @@ pub fn run_training(
             let model_id = store.add_model(record, &weights)?;
             let activate = req.activate && *scope == scopes[0];
             let previous_active = if activate {
-                store.set_active_model(&req.user, ds.arm, model_id, req.date)?
+                store.set_active_model(&req.user, ds.arm, model_id, req.date, None)?
             } else {
                 user.active_model.get(&ds.arm).copied()
             };

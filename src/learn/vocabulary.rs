@@ -29,6 +29,11 @@ pub enum VocabError {
     NoData,
     #[error("the screening data holds no rest windows; rest is always part of a vocabulary")]
     MissingRest,
+    /// An override without rest (the decoder's no-motion class).
+    #[error(
+        "the chosen set has no rest: rest is always part of a vocabulary (the decoder's no-motion class)"
+    )]
+    ChoiceWithoutRest,
     #[error("vocabulary size {k} is too small: it counts rest, so it must be at least 2")]
     SizeTooSmall { k: usize },
     #[error(
@@ -333,7 +338,7 @@ pub fn evaluate_override(
         idx.push(i);
     }
     if !chosen.contains(&Gesture::Rest) {
-        return Err(VocabError::MissingRest);
+        return Err(VocabError::ChoiceWithoutRest);
     }
     if idx.len() < 2 {
         return Err(VocabError::SizeTooSmall { k: idx.len() });
@@ -521,7 +526,7 @@ mod tests {
         );
         assert_eq!(
             evaluate_override(&g, &s, &[Fist, Pinch]).unwrap_err(),
-            VocabError::MissingRest
+            VocabError::ChoiceWithoutRest
         );
         assert_eq!(
             evaluate_override(&g, &s, &[Rest, Fist, Rest]).unwrap_err(),

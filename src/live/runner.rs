@@ -19,7 +19,7 @@ use crate::autonomy::{Condition, GuardHold, SharedAutonomy};
 use crate::clock::Clock;
 use crate::control::{
     ArmDecision, ContactGate, ContactReference, ControlOutput, Controller, Decoder, MotionSpeeds,
-    Operator, RestHold, SwitchSource,
+    Operator, RestHold, StopReason, SwitchSource,
 };
 use crate::learn::classifier_choice::BuiltClassifiers;
 use crate::robot::tasks::Task;
@@ -496,6 +496,10 @@ fn run_inner(
     let mut contact_rest = RestHold::default();
     let mut last_decision_ms = 0.0;
     let mut now_ms = 0.0;
+    // the least delay seen from a window's end to its decision here, and whether decisions
+    // arrive too late to act on (Paced only)
+    let mut usual_lag_ms = f64::INFINITY;
+    let mut behind = false;
     let mut listening = true;
     let mut next_log_ms = 0.0;
     let ended_by: Option<String> = loop {
@@ -521,6 +525,27 @@ fn run_inner(
             (TimeBase::Lockstep, Some(s)) => s.t_ms,
             _ => clock_ms(&p.setup.clock),
         };
+        // Paced: a stride that waited in the queues (a decoder or this loop falling behind)
+        // says what the user did, not what they do now. One later than the decision timeout
+        // beyond the pipeline's usual delay is no decision: the watchdog stops the robot
+        // until fresh ones come, instead of replaying old commands.
+        let stride = stride.filter(|s| {
+            if p.setup.time != TimeBase::Paced {
+                return true;
+            }
+            let lag_ms = now_ms - s.t_ms;
+            usual_lag_ms = usual_lag_ms.min(lag_ms);
+            let late = lag_ms - usual_lag_ms > p.controller.decision_timeout_ms();
+            if late && !behind {
+                tracing::warn!(
+                    lag_ms,
+                    usual_lag_ms,
+                    "decisions arrive late; not acting on them"
+                );
+            }
+            behind = late;
+            !late
+        });
         let mut outs = Vec::new();
         let mut end_now = false;
         while let Ok(c) = commands.try_recv() {
@@ -538,6 +563,7 @@ fn run_inner(
             outs.extend(p.controller.on_decision(now_ms, &s.decisions));
             last_decision_ms = now_ms;
             contact_rest.stride(s.new_bad, stride_ms);
+            assist.set_contacts_doubtful(s.new_bad.into_iter().any(ContactGate::over_limit));
         }
         // the goal the user works towards: the plan's next reach (the pilot knows it)
         let goal = pilot.as_ref().and_then(|tp| tp.goal_pose(&p.robot));
@@ -574,9 +600,17 @@ fn run_inner(
                 ControlOutput::Command(slot) => {
                     user_cmd = Some(p.setup.speeds.joint_command(slot));
                 }
-                ControlOutput::Stop { .. } => {
+                ControlOutput::Stop { reason, .. } => {
                     user_cmd = None;
                     p.robot.stop();
+                    if matches!(
+                        reason,
+                        StopReason::Clinician
+                            | StopReason::Watchdog
+                            | StopReason::GestureControlOff
+                    ) {
+                        assist.cancel_all();
+                    }
                 }
                 ControlOutput::ModeChanged { .. } => {}
             }
@@ -594,7 +628,10 @@ fn run_inner(
             user_cmd = None;
             p.robot.stop();
         }
-        p.robot.advance_to(now_s).map_err(|e| e.to_string())?;
+        if let Err(e) = p.robot.advance_to(now_s) {
+            // stopped and stored below, like any other end
+            break Some(format!("the robot failed: {e}"));
+        }
         let st = p.robot.state();
         if st.collisions > seen_collisions {
             seen_collisions = st.collisions;

@@ -132,6 +132,15 @@ impl ProfileTemplate {
         if arms.is_empty() {
             return Err(at(arms_span, "arms", "name at least one arm".into()));
         }
+        for (i, arm) in arms.iter().enumerate() {
+            if arms[..i].contains(arm) {
+                return Err(at(
+                    arms_span,
+                    "arms",
+                    format!("the {} arm is listed twice", arm.name()),
+                ));
+            }
+        }
         let mut vocabulary = BTreeMap::new();
         for arm in &arms {
             let Some(v) = f.vocabulary.get(arm) else {
@@ -270,5 +279,22 @@ mod tests {
         let e = ProfileTemplate::parse(Path::new("p.toml"), &format!("{base}colour = 3\n"))
             .unwrap_err();
         assert!(e.to_string().contains("colour"), "{e}");
+        let e = ProfileTemplate::parse(
+            Path::new("p.toml"),
+            &base.replace("[\"left\"]", "[\"left\", \"left\"]"),
+        )
+        .unwrap_err();
+        assert_eq!((e.field.as_str(), e.line), ("arms", Some(2)), "{e}");
+        assert!(
+            e.to_string().contains("the left arm is listed twice"),
+            "{e}"
+        );
+        // a vote window too long to allocate is named, not a crash when live control starts
+        let e = ProfileTemplate::parse(
+            Path::new("p.toml"),
+            &format!("{base}[stability]\nvote_window = 9223372036854775807\n"),
+        )
+        .unwrap_err();
+        assert_eq!(e.field, "stability.vote_window", "{e}");
     }
 }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 use crate::config_file::{ConfigError, parse_toml, read_toml};
+use crate::signal::window::{STRIDE_S, WINDOW_S};
 
 /// What kind of session a protocol runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,7 +78,9 @@ struct PlanFile {
     repetitions: Spanned<i64>,
     #[serde(default = "cycled")]
     order: PlanOrder,
-    gestures: Spanned<GestureSelection>,
+    /// Read as a plain value and checked here, so a bad one gets a message naming the
+    /// choices (serde's for an untagged enum names only the enum).
+    gestures: Spanned<toml::Value>,
 }
 
 fn cycled() -> PlanOrder {
@@ -87,7 +90,7 @@ fn cycled() -> PlanOrder {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct EffortFile {
-    bands: Spanned<Vec<[f64; 2]>>,
+    bands: Spanned<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -146,6 +149,28 @@ impl Protocol {
     }
 }
 
+/// `plan.gestures`: `"vocabulary"`, `"catalog"` or `{ lowest_online_accuracy = N }`, N ≥ 1.
+fn gesture_selection(v: &toml::Value) -> Result<GestureSelection, String> {
+    const CHOICES: &str = "must be \"vocabulary\", \"catalog\" or { lowest_online_accuracy = N }";
+    match v {
+        toml::Value::String(n) if n == "vocabulary" || n == "catalog" => {
+            Ok(GestureSelection::Named(n.clone()))
+        }
+        toml::Value::Table(t) if t.len() == 1 && t.contains_key("lowest_online_accuracy") => {
+            match t["lowest_online_accuracy"].as_integer() {
+                Some(n) if (1..=100).contains(&n) => Ok(GestureSelection::Lowest {
+                    lowest_online_accuracy: n as usize,
+                }),
+                _ => Err(format!(
+                    "lowest_online_accuracy = {} must be a whole number of gestures from 1 to 100",
+                    t["lowest_online_accuracy"]
+                )),
+            }
+        }
+        other => Err(format!("{other} {CHOICES}")),
+    }
+}
+
 fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, ConfigError> {
     let err = |span: std::ops::Range<usize>, field: &str, msg: &str| {
         Err(ConfigError::at(path, text, span, field, msg))
@@ -169,11 +194,18 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
             "the hold must last longer than 0 s",
         );
     }
-    if *t.keep_s.get_ref() <= 0.0 {
+    // wherever the kept part starts, it then holds one whole window of the 40 ms grid
+    let min_keep_s = WINDOW_S + STRIDE_S;
+    if *t.keep_s.get_ref() < min_keep_s - 1e-9 {
         return err(
             t.keep_s.span(),
             "timing.keep_s",
-            "the kept part must last longer than 0 s",
+            &format!(
+                "the kept part must last at least {min_keep_s:.2} s, to hold one whole {:.0} ms \
+                 RMS window wherever it starts on the windows' {:.0} ms stride",
+                WINDOW_S * 1000.0,
+                STRIDE_S * 1000.0
+            ),
         );
     }
     if t.keep_s.get_ref() > t.hold_s.get_ref() {
@@ -192,29 +224,28 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
             return err(v.span(), name, "must be a whole number from 1 to 100");
         }
     }
-    match p.gestures.get_ref() {
-        GestureSelection::Named(n) if n != "vocabulary" && n != "catalog" => {
-            return err(
-                p.gestures.span(),
-                "plan.gestures",
-                "must be \"vocabulary\", \"catalog\" or { lowest_online_accuracy = N }",
-            );
-        }
-        GestureSelection::Lowest {
-            lowest_online_accuracy: 0,
-        } => {
-            return err(
-                p.gestures.span(),
-                "plan.gestures",
-                "lowest_online_accuracy must be at least 1",
-            );
-        }
-        _ => {}
+    let gestures = match gesture_selection(p.gestures.get_ref()) {
+        Ok(g) => g,
+        Err(why) => return err(p.gestures.span(), "plan.gestures", &why),
+    };
+    let name = f.name.trim();
+    if name.is_empty() || name.chars().count() > 80 || name.chars().any(char::is_control) {
+        return Err(ConfigError::general(
+            path,
+            "name",
+            format!("{:?} must be 1 to 80 characters on one line", f.name),
+        ));
     }
     let mut bands = Vec::new();
     if let Some(e) = &f.effort {
         for b in e.bands.get_ref() {
-            let [lo, hi] = *b;
+            let &[lo, hi] = b.as_slice() else {
+                return err(
+                    e.bands.span(),
+                    "effort.bands",
+                    &format!("{b:?} is not a band: give [low, high] in % MVC"),
+                );
+            };
             if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo < hi && hi <= 100.0) {
                 return err(
                     e.bands.span(),
@@ -245,7 +276,7 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
         _ => {}
     }
     if matches!(f.kind, ProtocolKind::TargetedRecollection)
-        != matches!(p.gestures.get_ref(), GestureSelection::Lowest { .. })
+        != matches!(gestures, GestureSelection::Lowest { .. })
     {
         return err(
             p.gestures.span(),
@@ -253,9 +284,7 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
             "targeted-recollection protocols (and only they) select { lowest_online_accuracy = N }",
         );
     }
-    if (f.kind == ProtocolKind::Screening) != p.gestures.get_ref().is_catalog()
-        && f.kind != ProtocolKind::Mvc
-    {
+    if (f.kind == ProtocolKind::Screening) != gestures.is_catalog() && f.kind != ProtocolKind::Mvc {
         return err(
             p.gestures.span(),
             "plan.gestures",
@@ -263,7 +292,7 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
         );
     }
     Ok(Protocol {
-        name: f.name,
+        name: name.to_string(),
         kind: f.kind,
         description: f.description,
         timing: Timing {
@@ -275,7 +304,7 @@ fn validate(path: &Path, text: &str, f: ProtocolFile) -> Result<Protocol, Config
         sets: *p.sets.get_ref() as u32,
         repetitions: *p.repetitions.get_ref() as u32,
         order: p.order,
-        gestures: p.gestures.get_ref().clone(),
+        gestures,
         effort_bands: bands,
         source_toml: text.to_string(),
     })
@@ -349,6 +378,73 @@ mod tests {
             e.line.is_some() && e.to_string().contains("longer than the hold"),
             "{e}"
         );
+        // too short to hold a whole window: every trial would be discarded and redone forever
+        let e = Protocol::parse(p, &text.replace("keep_s = 4.0", "keep_s = 0.1")).unwrap_err();
+        assert_eq!(e.field, "timing.keep_s");
+        assert!(
+            e.to_string()
+                .contains("must last at least 0.12 s, to hold one whole 80 ms RMS window"),
+            "{e}"
+        );
+        assert!(Protocol::parse(p, &text.replace("keep_s = 4.0", "keep_s = 0.12")).is_ok());
+        // bad gesture selections name the choices; a band is two numbers; a name is a line
+        for (from, to, says) in [
+            (
+                "gestures = \"vocabulary\"",
+                "gestures = []",
+                "[] must be \"vocabulary\", \"catalog\" or { lowest_online_accuracy = N }",
+            ),
+            (
+                "gestures = \"vocabulary\"",
+                "gestures = \"wave\"",
+                "\"wave\" must be \"vocabulary\"",
+            ),
+            (
+                "gestures = \"vocabulary\"",
+                "gestures = 3",
+                "3 must be \"vocabulary\"",
+            ),
+            (
+                "bands = [[15.0, 30.0], [20.0, 40.0]]",
+                "bands = [[15.0, 30.0, 45.0]]",
+                "[15.0, 30.0, 45.0] is not a band: give [low, high] in % MVC",
+            ),
+            (
+                "name = \"daily-calibration\"",
+                "name = \"  \"",
+                "must be 1 to 80 characters on one line",
+            ),
+            (
+                "name = \"daily-calibration\"",
+                "name = \"a\\nb\"",
+                "must be 1 to 80 characters on one line",
+            ),
+        ] {
+            assert!(text.contains(from), "{from}");
+            let e = Protocol::parse(p, &text.replace(from, to)).unwrap_err();
+            assert!(e.to_string().contains(says), "{to}: {e}");
+        }
+        let targeted = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/targeted-recollection.toml"),
+        )
+        .unwrap();
+        for n in ["0", "-1", "2.5"] {
+            let e = Protocol::parse(
+                p,
+                &targeted.replace(
+                    "lowest_online_accuracy = 2",
+                    &format!("lowest_online_accuracy = {n}"),
+                ),
+            )
+            .unwrap_err();
+            assert_eq!(e.field, "plan.gestures");
+            assert!(
+                e.to_string().contains(&format!(
+                    "lowest_online_accuracy = {n} must be a whole number of gestures from 1 to 100"
+                )),
+                "{e}"
+            );
+        }
         let e = Protocol::parse(p, &text.replace("sets = 5", "sets = 0")).unwrap_err();
         assert_eq!(
             (e.field.as_str(), e.value.as_deref()),

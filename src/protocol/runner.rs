@@ -265,6 +265,20 @@ fn prepare(setup: RunnerSetup) -> Result<Prepared, RunnerError> {
         )
         .map_err(|e| RunnerError::Precondition(e.to_string()))?;
         let gestures = cued_gestures(&resumed_protocol, &user.vocabulary, &setup.online_accuracy)?;
+        // the trials stored so far were cued from the session's gestures: a plan built from
+        // others (the vocabulary changed since) would not be the session's
+        if gestures != session.gestures {
+            let names = |g: &[crate::gesture::Gesture]| {
+                g.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
+            };
+            return Err(RunnerError::Precondition(format!(
+                "session {} was started with the gestures {}; they are {} now (the vocabulary \
+                 changed since), so it cannot be resumed: start a new session",
+                session.id,
+                names(&session.gestures),
+                names(&gestures)
+            )));
+        }
         let plan = build_plan(&resumed_protocol, &gestures, &user.vocabulary);
         (&resumed_protocol, plan)
     };

@@ -82,6 +82,7 @@ impl Store {
     /// initialised to the current schema.
     pub fn open(db_path: &Path) -> Result<Store, StoreError> {
         let path = db_path.to_path_buf();
+        refuse_foreign(&path)?;
         create_private_dir(&path)?;
         let config = sled::Config::new()
             .path(&path)
@@ -195,6 +196,44 @@ impl Store {
     }
 }
 
+/// What sled 0.34 keeps in its folder: `conf`, `db`, `blobs/` and `snap.<n>` files.
+fn is_sled_entry(name: &std::ffi::OsStr) -> bool {
+    let name = name.to_string_lossy();
+    matches!(name.as_ref(), "conf" | "db" | "blobs") || name.starts_with("snap.")
+}
+
+/// Refuses a path that exists and is not a database folder: a file, or a folder with files of
+/// its own and none of sled's (opening it would write sled's files among them, and
+/// [`secure`] would change their permissions). A missing path or an empty folder is a new
+/// database.
+fn refuse_foreign(path: &Path) -> Result<(), StoreError> {
+    let Ok(meta) = std::fs::metadata(path) else {
+        return Ok(());
+    };
+    let refuse = |what| {
+        Err(StoreError::NotADatabase {
+            path: path.to_path_buf(),
+            what,
+        })
+    };
+    if !meta.is_dir() {
+        return refuse("a file");
+    }
+    let entries: Vec<_> = std::fs::read_dir(path)
+        .map_err(|source| StoreError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?
+        .filter_map(Result::ok)
+        .map(|e| e.file_name())
+        .collect();
+    let sled = entries.iter().any(|n| n == "conf" || n == "db");
+    if !entries.is_empty() && !sled {
+        return refuse("a folder of other files");
+    }
+    Ok(())
+}
+
 /// Creates `dir` and missing parents (0700 on unix) and makes `dir` itself 0700.
 fn create_private_dir(dir: &Path) -> Result<(), StoreError> {
     let io_err = |source| StoreError::Io {
@@ -215,7 +254,8 @@ fn create_private_dir(dir: &Path) -> Result<(), StoreError> {
     Ok(())
 }
 
-/// Folder 0700 and everything in it 0600 (sub-folders 0700). No-op off unix.
+/// Folder 0700 and sled's files in it 0600 (its `blobs/` folder 0700, the files there 0600);
+/// anything else in the folder is left as it is. No-op off unix.
 pub(super) fn secure(dir: &Path) -> io::Result<()> {
     #[cfg(unix)]
     {
@@ -232,6 +272,9 @@ pub(super) fn secure(dir: &Path) -> io::Result<()> {
         while let Some(d) = stack.pop() {
             for entry in std::fs::read_dir(&d)? {
                 let entry = entry?;
+                if d == dir && !is_sled_entry(&entry.file_name()) {
+                    continue;
+                }
                 let ft = entry.file_type()?;
                 if ft.is_dir() {
                     set(&entry.path(), 0o700)?;
@@ -437,6 +480,22 @@ mod tests {
         }
     }
 
+    /// A database as version `v` wrote it: its trees, version `v`, user `p01` = `user`.
+    fn database_at(path: &Path, v: u32, user: &crate::store::User) -> sled::Db {
+        let db = sled::open(path).unwrap();
+        for m in &schema::MIGRATIONS[..v as usize] {
+            (m.apply)(&db).unwrap();
+        }
+        let meta = db.open_tree(tree::META).unwrap();
+        meta.insert(meta_key::SCHEMA_VERSION, &v.to_be_bytes())
+            .unwrap();
+        db.open_tree(tree::USERS)
+            .unwrap()
+            .insert("p01", postcard::to_stdvec(user).unwrap())
+            .unwrap();
+        db
+    }
+
     #[test]
     fn a_v5_database_gains_an_empty_activation_log_and_keeps_its_active_models() {
         let dir = tempfile::tempdir().unwrap();
@@ -446,17 +505,7 @@ mod tests {
         {
             // a v5 database as v5 wrote it: every tree up to v5, version 5, a user whose left
             // arm decodes with model 3 (v5 did not log when it was activated)
-            let db = sled::open(&path).unwrap();
-            for m in &schema::MIGRATIONS[..5] {
-                (m.apply)(&db).unwrap();
-            }
-            let meta = db.open_tree(tree::META).unwrap();
-            meta.insert(meta_key::SCHEMA_VERSION, &5u32.to_be_bytes())
-                .unwrap();
-            db.open_tree(tree::USERS)
-                .unwrap()
-                .insert("p01", postcard::to_stdvec(&user).unwrap())
-                .unwrap();
+            let db = database_at(&path, 5, &user);
             assert!(!db.tree_names().iter().any(|n| n == b"model_activations"));
             db.flush().unwrap();
         }
@@ -473,6 +522,63 @@ mod tests {
         // re-running the migration (a crash before v6 was recorded) is harmless
         (schema::MIGRATIONS[5].apply)(&s.inner.db).unwrap();
         assert_eq!(s.user("p01").unwrap().unwrap(), user);
+    }
+
+    #[test]
+    fn v6_activations_gain_no_reason_and_rerunning_the_migration_is_harmless() {
+        use crate::store::ModelActivation;
+        use serde::Serialize;
+        /// `ModelActivation` as v6 wrote it: no reason.
+        #[derive(Serialize)]
+        struct V6 {
+            user: String,
+            date: chrono::NaiveDate,
+            arm: crate::signal::Arm,
+            model_id: u64,
+            previous: Option<u64>,
+            at_utc: String,
+        }
+        let day = chrono::NaiveDate::from_ymd_opt(2026, 3, 2).unwrap();
+        let v6 = V6 {
+            user: "p01".into(),
+            date: day,
+            arm: crate::signal::Arm::Right,
+            model_id: 4,
+            previous: Some(2),
+            at_utc: "2026-03-02T10:00:00Z".into(),
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v6");
+        {
+            let db = database_at(&path, 6, &v1_and_v2_records().0);
+            db.open_tree(tree::MODEL_ACTIVATIONS)
+                .unwrap()
+                .insert(
+                    schema::user_day_seq_key("p01", day, 0),
+                    postcard::to_stdvec(&v6).unwrap(),
+                )
+                .unwrap();
+            db.flush().unwrap();
+        }
+        let want = ModelActivation {
+            user: "p01".into(),
+            date: day,
+            arm: crate::signal::Arm::Right,
+            model_id: 4,
+            previous: Some(2),
+            at_utc: "2026-03-02T10:00:00Z".into(),
+            reason: None,
+        };
+        let s = Store::open(&path).unwrap();
+        assert_eq!(
+            s.model_activations("p01", None).unwrap(),
+            vec![want.clone()]
+        );
+        // a crash before v7 was recorded: the migration runs again on migrated entries
+        let v7 = &schema::MIGRATIONS[6];
+        assert_eq!(v7.from, 6);
+        (v7.apply)(&s.inner.db).unwrap();
+        assert_eq!(s.model_activations("p01", None).unwrap(), vec![want]);
     }
 
     #[test]

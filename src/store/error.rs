@@ -12,6 +12,14 @@ pub enum StoreError {
     /// Another process (or another `Store::open` in this one) holds the database's lock.
     #[error("database {} is in use by another myoteleop process", path.display())]
     InUse { path: PathBuf },
+    /// `--db` names something that is not a myoteleop database: a file, or a folder holding
+    /// other files. Refused before anything is written there.
+    #[error(
+        "{} is {what}, not a myoteleop database; give --db a new or empty folder, or an \
+         existing myoteleop database",
+        path.display()
+    )]
+    NotADatabase { path: PathBuf, what: &'static str },
     /// sled could not open the database.
     #[error("cannot open database {}: {source}", path.display())]
     Open {

@@ -17,6 +17,7 @@ use serde::Serialize;
 
 use super::Store;
 use super::error::StoreError;
+use super::models::ModelActivation;
 use super::questionnaires::QuestionnaireRecord;
 use super::records::{CollectionSession, Day, Heatmap, RecalibrationEvent, Trial, User};
 use super::schema::{SCHEMA_VERSION, date_text};
@@ -125,13 +126,15 @@ pub fn windows_header() -> Vec<String> {
     h
 }
 
-/// `profile.json`.
+/// `profile.json`: the user, their days, recalibrations and model activation log.
 #[derive(Serialize)]
 struct ProfileExport<'a> {
     schema_version: u32,
     user: &'a User,
     days: &'a [Day],
     recalibrations: &'a [RecalibrationEvent],
+    /// Which model each arm decoded with from which day (schema v6 on).
+    model_activations: &'a [ModelActivation],
 }
 
 /// Writes `sessions.csv`, `trials.csv`, `windows.csv`, `questionnaires.csv` and `profile.json`
@@ -142,6 +145,7 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
     })?;
     let days = store.days(user)?;
     let recalibrations = store.recalibrations(user, None)?;
+    let model_activations = store.model_activations(user, None)?;
     let questionnaires = store.questionnaires_with_seq(user, None)?;
     let mut sessions: Vec<(CollectionSession, Vec<Trial>)> = Vec::new();
     for s in store.sessions(user, None)? {
@@ -264,6 +268,7 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
             user: &u,
             days: &days,
             recalibrations: &recalibrations,
+            model_activations: &model_activations,
         };
         serde_json::to_writer_pretty(&mut *w, &p)?;
         w.write_all(b"\n")

@@ -112,6 +112,45 @@ pub struct ModelActivation {
     pub previous: Option<ModelId>,
     /// Wall-clock time of the write (RFC 3339, seconds); entries of a day are in write order.
     pub at_utc: String,
+    /// Why, in the clinician's words: required by `model activate` for a day before the day it
+    /// is entered, since it changes which model that day's review reports (`None`: not given,
+    /// and every activation before schema v7).
+    pub reason: Option<String>,
+}
+
+/// v6 → v7: every logged activation gains `reason` = `None` (one zero byte). Idempotent.
+pub(super) fn migrate_model_activations_v6_to_v7(db: &sled::Db) -> sled::Result<()> {
+    let tree = db.open_tree(schema::tree::MODEL_ACTIVATIONS)?;
+    schema::append_fields::<ModelActivation>(&tree, &[0])
+}
+
+/// Longest activation reason, characters.
+pub const MAX_ACTIVATION_REASON_CHARS: usize = 500;
+
+/// An activation's reason, trimmed: refused when blank, longer than
+/// [`MAX_ACTIVATION_REASON_CHARS`] or holding control characters (it is printed in tables).
+fn check_reason(reason: &str) -> Result<String, StoreError> {
+    let r = reason.trim();
+    let chars = r.chars().count();
+    if r.is_empty() {
+        return Err(StoreError::Invalid(
+            "the activation's reason is empty: say why in a few words".into(),
+        ));
+    }
+    if chars > MAX_ACTIVATION_REASON_CHARS {
+        return Err(StoreError::Invalid(format!(
+            "the activation's reason is {chars} characters long; at most \
+             {MAX_ACTIVATION_REASON_CHARS}"
+        )));
+    }
+    if r.chars().any(char::is_control) {
+        return Err(StoreError::Invalid(
+            "the activation's reason holds a control character (a line break or tab): write it \
+             on one line"
+                .into(),
+        ));
+    }
+    Ok(r.to_string())
 }
 
 /// A value of the `models` tree: u32 BE length of the postcard record, the record, then the
@@ -235,16 +274,19 @@ impl Store {
 
     /// Makes a stored model the one this arm decodes with from `date` on (also how a rollback
     /// is done: activate an earlier id), and logs the activation under `date` in the same
-    /// transaction. Returns the previously active id, if any. A model trained for a day after
-    /// `date` is refused: it cannot have decoded then.
+    /// transaction, with the clinician's `reason` if given. Returns the previously active id, if
+    /// any. A model trained for a day after `date` is refused: it cannot have decoded then; so
+    /// is a blank or overlong reason.
     pub fn set_active_model(
         &self,
         user: &str,
         arm: Arm,
         id: ModelId,
         date: NaiveDate,
+        reason: Option<&str>,
     ) -> Result<Option<ModelId>, StoreError> {
         schema::check_date(date)?;
+        let reason = reason.map(check_reason).transpose()?;
         let _g = self.lock();
         let mut u = self
             .user(user)?
@@ -271,6 +313,7 @@ impl Store {
             model_id: id,
             previous,
             at_utc: chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true),
+            reason,
         };
         let log_value = schema::encode("model activation", &entry)?;
         let seq = self.next_seq(&self.inner.model_activations, user, date)?;

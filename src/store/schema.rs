@@ -1,7 +1,7 @@
 //! The keyspace: which sled trees exist, how their keys are built, how values are encoded, and
 //! how a database is brought to the current schema version.
 //!
-//! # Trees (schema v6)
+//! # Trees (schema v7)
 //!
 //! `\0` is a literal zero byte; `BE` is big-endian (so byte order = numeric order); `date` is
 //! `YYYY-MM-DD` (ten ASCII bytes, years 0000–9999, so byte order = date order). User ids are
@@ -27,7 +27,7 @@
 //! | `task_trials` | user `\0` date `\0` seq u32 BE | postcard `TaskTrialRecord` (task, pilot, completed, time, mode switches and switching time, collisions, every command, mode change and stop, autonomy and its interventions, *(v4)* each arm's time held at rest by the contact gate) |
 //! | `demonstrations` *(v2)* | user `\0` task `\0` index u32 BE | postcard `Demonstration` (paper 000: end-effector and goal poses over time, the user's mode class) |
 //! | `questionnaires` | user `\0` date `\0` seq u32 BE | postcard `QuestionnaireRecord` (SUS / NASA-TLX after a task trial) |
-//! | `model_activations` *(v6)* | user `\0` date `\0` seq u32 BE | postcard `ModelActivation` (arm, model, the model it replaced, when; dated by the day the model decodes for) |
+//! | `model_activations` *(v6)* | user `\0` date `\0` seq u32 BE | postcard `ModelActivation` (arm, model, the model it replaced, when, the clinician's reason (v7); dated by the day the model decodes for) |
 //!
 //! Reserved trees are created empty at v1 (with their `meta` entry) so later issues add
 //! records without a migration; their value formats are fixed by those issues.
@@ -64,6 +64,7 @@
 //! | 3 | 4 | task trials gain `contact_rest_s` (`None`: not counted) |
 //! | 4 | 5 | Motion Tests gain `contact_rest` (`None`: the test did not apply the contact gate) |
 //! | 5 | 6 | create `model_activations` (empty: activations before v6 were not logged, so the review keeps its earlier rule for the days before an arm's first logged activation) |
+//! | 6 | 7 | model activations gain `reason` (`None`: none given) |
 
 use std::path::Path;
 
@@ -76,7 +77,7 @@ use super::records::{Heatmap, ModelId, SessionId};
 use crate::signal::Arm;
 
 /// The schema this build reads and writes.
-pub const SCHEMA_VERSION: u32 = 6;
+pub const SCHEMA_VERSION: u32 = 7;
 
 /// Tree names.
 pub mod tree {
@@ -439,6 +440,11 @@ pub const MIGRATIONS: &[Migration] = &[
         from: 5,
         what: "create the model activation log",
         apply: migrate_v5_to_v6,
+    },
+    Migration {
+        from: 6,
+        what: "model activations keep the clinician's reason",
+        apply: super::models::migrate_model_activations_v6_to_v7,
     },
 ];
 

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use super::Store;
 use super::error::StoreError;
 use super::records::{Heatmap, SessionId, SessionKind, Trial, User};
+use crate::control::ModeMapping;
 use crate::gesture::Gesture;
 use crate::signal::{Arm, CHANNELS_PER_ARM};
 
@@ -148,9 +149,15 @@ impl Store {
         )
     }
 
-    /// Makes the decision's chosen set the user's vocabulary of its arm; returns the user as
-    /// stored. Refuses an arm the user does not use.
-    pub fn apply_vocab_decision(&self, d: &VocabDecision) -> Result<User, StoreError> {
+    /// Makes the decision's chosen set the user's vocabulary of its arm, with `mapping` as the
+    /// user's mode mapping if given (else the user keeps theirs); returns the user as stored.
+    /// Refuses, writing nothing, an arm the user does not use and a mapping that would bind
+    /// gestures the new vocabulary does not have (live control could not start with it).
+    pub fn apply_vocab_decision(
+        &self,
+        d: &VocabDecision,
+        mapping: Option<&ModeMapping>,
+    ) -> Result<User, StoreError> {
         d.validate()?;
         let mut u = self
             .user(&d.user)?
@@ -163,6 +170,25 @@ impl Store {
             )));
         }
         u.vocabulary.insert(d.arm, d.chosen.clone());
+        if let Some(m) = mapping {
+            u.mapping = m.clone();
+        }
+        let problems = u
+            .mapping
+            .problems(|arm| u.vocabulary.get(&arm).cloned().unwrap_or_default());
+        if !problems.is_empty() {
+            return Err(StoreError::Invalid(format!(
+                "the {} arm's vocabulary {} does not fit the mode mapping ({}); apply it with \
+                 a mapping made for it",
+                d.arm.name(),
+                d.chosen
+                    .iter()
+                    .map(|g| g.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                problems.join("; ")
+            )));
+        }
         self.update_user(&u)?;
         Ok(u)
     }

@@ -644,9 +644,21 @@ impl Study<'_> {
         for new in retrained.arms {
             let old = cal.model.arms.iter().find(|a| a.arm == new.arm);
             if let Some((old, drop)) = old.and_then(|o| Some((o, rejects(&new, o)?))) {
-                // the researcher keeps the model that decoded before
-                self.store
-                    .set_active_model(&self.cfg.user, old.arm, old.model_id, date)?;
+                // the researcher keeps the model that decoded before, and says why
+                let why = format!(
+                    "retrained model {} rejected: {:.0} % held-out, {:.0} points below model {}",
+                    new.model_id,
+                    100.0 * new.metrics.test_accuracy,
+                    100.0 * drop,
+                    old.model_id
+                );
+                self.store.set_active_model(
+                    &self.cfg.user,
+                    old.arm,
+                    old.model_id,
+                    date,
+                    Some(&why),
+                )?;
                 cal.rejected += 1;
                 on(StudyEvent::Step {
                     day: self.day,
@@ -1066,8 +1078,9 @@ impl Study<'_> {
             reason,
         );
         self.store.add_vocab_decision(&decision)?;
-        let mut user = self.store.apply_vocab_decision(&decision)?;
-        user.mapping = standardized.mapping.clone();
+        let mut user = self
+            .store
+            .apply_vocab_decision(&decision, Some(&standardized.mapping))?;
         user.vocabulary = standardized.vocabulary.clone();
         user.template = standardized.name.clone();
         self.store.update_user(&user)?;

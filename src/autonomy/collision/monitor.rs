@@ -1,8 +1,9 @@
-//! The monitor: laser points kept in the world frame, checked in the current base frame.
+//! The monitor: laser points kept in the world frame, checked in the current base frame; the
+//! returns of earlier scans kept where the laser is now blind (closer than its minimum range).
 
 use serde::{Deserialize, Serialize};
 
-use crate::robot::kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M};
+use crate::robot::kinematics::{BASE_HALF_WIDTH_M, BASE_X_MAX_M, BASE_X_MIN_M, LIDAR_X_M};
 use crate::robot::{BasePose, LidarScan};
 
 /// Zones and timing; defaults chosen for Stretch's base at teleoperation speeds (≤ 0.3 m/s,
@@ -128,8 +129,28 @@ impl CollisionMonitor {
     }
 
     /// Takes a new revolution of the laser, scanned at `t_s`.
+    ///
+    /// Closer than its minimum range the laser reports nothing (an RPLidar gives no return
+    /// there), and that blind disk reaches past the front bumper into the stop zone: an
+    /// obstacle the base drives up to would vanish from the scan just as it enters the zone.
+    /// So earlier returns that now lie inside the blind disk are kept — the scan has no
+    /// evidence that they left — unless they are under the footprint, where nothing can stand
+    /// (the object moved, as a pushed door does). Outside the disk the new scan alone counts.
     pub fn update_scan(&mut self, scan: &LidarScan, t_s: f64) {
-        self.points_world = scan.points_world();
+        let to_laser = scan.origin.inverse();
+        let blind_m = scan.range_min_m;
+        let unseen = |&(x, y): &(f64, f64)| {
+            let p = to_laser * nalgebra::Point3::new(x, y, scan.origin.translation.z);
+            // the laser sits on the base's centreline, facing forward
+            let (bx, by) = (p.x + LIDAR_X_M, p.y);
+            let under_base =
+                (BASE_X_MIN_M..=BASE_X_MAX_M).contains(&bx) && by.abs() <= BASE_HALF_WIDTH_M;
+            p.x.hypot(p.y) < blind_m && !under_base
+        };
+        let mut points: Vec<(f64, f64)> =
+            self.points_world.iter().copied().filter(unseen).collect();
+        points.extend(scan.points_world());
+        self.points_world = points;
         self.scan_time_s = Some(t_s);
     }
 
@@ -378,6 +399,77 @@ mod tests {
         // a wall 0.4 m behind is outside the swept circle
         let m = monitor_with_wall(&base, -0.4);
         assert_eq!(m.limit(0.0, &base, 0.0, 0.4).zone, Zone::Clear);
+    }
+
+    /// A scan from `base` of a post (a chair leg, a jamb's edge) of radius `r_m` at `(x, 0)` in
+    /// the base frame, ray by ray: the rays that hit it, at their analytic range, if the laser
+    /// can see that close.
+    fn post_scan(base: &BasePose, x_m: f64, r_m: f64) -> LidarScan {
+        let mut s = wall_scan(base, 100.0);
+        for (i, range) in s.ranges_m.iter_mut().enumerate() {
+            let a = i as f64 * s.angle_increment_rad;
+            // ray (cos a, sin a)·t meets the circle |p − (x, 0)| = r
+            let b = x_m * a.cos();
+            let disc = b * b - (x_m * x_m - r_m * r_m);
+            *range = if disc >= 0.0 && b - disc.sqrt() >= LIDAR_MIN_M {
+                (b - disc.sqrt()) as f32
+            } else {
+                f32::INFINITY
+            };
+        }
+        s
+    }
+
+    #[test]
+    fn an_obstacle_too_close_for_the_laser_to_see_still_stops_the_base() {
+        // a 1 cm post 3 cm beyond the bumper, 0.12 m from the laser: inside its 0.15 m blind
+        // disk, so the scan taken there has no return from it at all
+        let post_x = BASE_X_MAX_M + 0.03;
+        let here = BasePose::new(0.0, 0.0, 0.0);
+        let blind = post_scan(&here, post_x, 0.01);
+        assert!(blind.ranges_m.iter().all(|r| r.is_infinite()));
+        let mut fresh = CollisionMonitor::new(MonitorConfig::default());
+        fresh.update_scan(&blind, 0.0);
+        assert_eq!(
+            fresh.limit(0.0, &here, 0.15, 0.0).zone,
+            Zone::Clear,
+            "a monitor without memory drives into it"
+        );
+        // scanned on the way in, 0.25 m back: the post was seen, and stays known
+        let before = BasePose::new(-0.25, 0.0, 0.0);
+        let mut m = CollisionMonitor::new(MonitorConfig::default());
+        m.update_scan(&post_scan(&before, post_x + 0.25, 0.01), 0.0);
+        assert_eq!(m.limit(0.0, &before, 0.15, 0.0).zone, Zone::Approach);
+        m.update_scan(&blind, 0.1);
+        let v = m.limit(0.1, &here, 0.15, 0.0);
+        assert_eq!((v.zone, v.v_mps), (Zone::Stop, 0.0), "{v:?}");
+        // and is kept scan after scan while the laser cannot see it
+        m.update_scan(&blind, 0.2);
+        assert_eq!(m.limit(0.2, &here, 0.15, 0.0).zone, Zone::Stop);
+        // backing away stays free; once out of the blind disk the scan decides again
+        assert_eq!(m.limit(0.2, &here, -0.1, 0.0).zone, Zone::Clear);
+        let back = BasePose::new(-0.2, 0.0, 0.0);
+        m.update_scan(&wall_scan(&back, 100.0), 0.3);
+        assert_eq!(
+            m.limit(0.3, &back, 0.15, 0.0).zone,
+            Zone::Clear,
+            "the post was taken away: the new scan sees nothing there"
+        );
+    }
+
+    #[test]
+    fn a_kept_return_under_the_footprint_is_dropped() {
+        // a door leaf pushed ahead of the bumper: once the base has crept over where it was,
+        // the old return cannot be an obstacle
+        let at = BasePose::new(0.0, 0.0, 0.0);
+        let mut m = CollisionMonitor::new(MonitorConfig::default());
+        m.update_scan(&post_scan(&BasePose::new(-0.3, 0.0, 0.0), 0.42, 0.01), 0.0);
+        m.update_scan(&wall_scan(&at, 100.0), 0.1);
+        assert_eq!(m.limit(0.1, &at, 0.1, 0.0).zone, Zone::Stop);
+        let over = BasePose::new(0.1, 0.0, 0.0);
+        m.update_scan(&wall_scan(&over, 100.0), 0.2);
+        assert_eq!(m.limit(0.2, &over, -0.1, 0.0).zone, Zone::Clear);
+        assert_eq!(m.limit(0.2, &over, 0.1, 0.0).zone, Zone::Clear);
     }
 
     #[test]

@@ -206,6 +206,7 @@ fn activation(d: u32, arm: Arm, model_id: u64, previous: Option<u64>) -> ModelAc
         model_id,
         previous,
         at_utc: format!("2026-01-{d:02}T10:00:00Z"),
+        reason: None,
     }
 }
 

@@ -233,7 +233,7 @@ impl TrainingScreen {
         let today = ctx.setup.today;
         let result = ctx.store().and_then(|s| {
             for r in &self.stored {
-                s.set_active_model(&user, r.arm, r.model_id, today)
+                s.set_active_model(&user, r.arm, r.model_id, today, None)
                     .map_err(|e| e.to_string())?;
             }
             Ok(())

@@ -280,11 +280,18 @@ impl VocabularyScreen {
             &chosen,
             reason,
         );
-        let result = ctx.store().and_then(|s| {
-            s.add_vocab_decision(&d).map_err(|e| e.to_string())?;
-            s.apply_vocab_decision(&d).map_err(|e| e.to_string())
-        });
-        match result {
+        let stored = ctx
+            .store()
+            .and_then(|s| s.add_vocab_decision(&d).map_err(|e| e.to_string()));
+        if let Err(e) = stored {
+            self.notice = Some(e);
+            return;
+        }
+        // the decision is on record; the vocabulary changes only if the mapping fits it
+        match ctx
+            .store()
+            .and_then(|s| s.apply_vocab_decision(&d, None).map_err(|e| e.to_string()))
+        {
             Ok(u) => {
                 self.notice = Some(format!(
                     "stored: the {} arm's vocabulary is now {}",
@@ -293,7 +300,12 @@ impl VocabularyScreen {
                 ));
                 ctx.user = Some(u);
             }
-            Err(e) => self.notice = Some(e),
+            Err(e) => {
+                self.notice = Some(format!(
+                    "decision stored, vocabulary not changed: {e} (`myoteleop vocab --apply \
+                     --mapping-from TEMPLATE`)"
+                ))
+            }
         }
     }
 
