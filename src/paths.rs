@@ -3,6 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
+/// Creates `dir` and its missing parents readable by the owner only (0700 on unix): the
+/// database, raw recordings and logs are clinical data.
+pub fn create_private_dir(dir: &Path) -> std::io::Result<()> {
+    let mut b = std::fs::DirBuilder::new();
+    b.recursive(true);
+    #[cfg(unix)]
+    std::os::unix::fs::DirBuilderExt::mode(&mut b, 0o700);
+    b.create(dir)
+}
+
 /// File name of the database inside the data directory.
 pub const DB_FILE_NAME: &str = "myoteleop.db";
 

@@ -172,6 +172,17 @@ fn a_user_is_calibrated_collected_and_exported() {
     let rec = d.join("data/recordings/P01/2026-12-14");
     let files: Vec<_> = std::fs::read_dir(&rec).unwrap().collect();
     assert_eq!(files.len(), 3);
+    // raw EMG is clinical data, kept like the database: the owner's only
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&rec), 0o700);
+        assert_eq!(mode(rec.parent().unwrap()), 0o700);
+        for f in files {
+            assert_eq!(mode(&f.unwrap().path()), 0o600);
+        }
+    }
 }
 
 #[test]

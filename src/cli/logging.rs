@@ -10,7 +10,8 @@ use crate::paths::DataPaths;
 /// folder cannot be created — the program then runs without a log rather than not at all.
 pub fn init_logging(paths: &DataPaths) -> Result<WorkerGuard, String> {
     let dir = paths.log_dir();
-    std::fs::create_dir_all(&dir)
+    // the log names users and tasks: the owner's only, like the database
+    crate::paths::create_private_dir(&dir)
         .map_err(|e| format!("cannot create log folder {}: {e}", dir.display()))?;
     let appender = tracing_appender::rolling::never(&dir, "myoteleop.log");
     let (writer, guard) = tracing_appender::non_blocking(appender);

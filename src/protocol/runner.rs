@@ -345,6 +345,18 @@ fn finish(writer: Option<RhdWriter>) -> Result<(), String> {
     }
 }
 
+/// A recording readable by its owner only (0600 on unix): raw EMG is clinical data.
+fn private_file(path: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o600))?;
+    }
+    #[cfg(not(unix))]
+    let _ = path;
+    Ok(())
+}
+
 fn run_inner(
     p: &mut Prepared,
     commands: &Receiver<RunnerCommand>,
@@ -353,12 +365,14 @@ fn run_inner(
     let info = p.setup.source.info().clone();
     let fs = info.sample_rate_hz;
     if let Some(parent) = p.recording.parent() {
-        std::fs::create_dir_all(parent)
+        crate::paths::create_private_dir(parent)
             .map_err(|e| format!("cannot create {}: {e}", parent.display()))?;
     }
     let mut writer = if p.setup.record_raw {
         let w = RhdWriter::create(&p.recording, fs, &two_sleeve_channel_names())
             .map_err(|e| e.to_string())?;
+        private_file(&p.recording)
+            .map_err(|e| format!("cannot restrict {}: {e}", p.recording.display()))?;
         let rel = p
             .recording
             .strip_prefix(&p.setup.paths.data_dir)

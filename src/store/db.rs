@@ -240,17 +240,13 @@ fn create_private_dir(dir: &Path) -> Result<(), StoreError> {
         path: dir.to_path_buf(),
         source,
     };
-    let mut b = std::fs::DirBuilder::new();
-    b.recursive(true);
+    crate::paths::create_private_dir(dir).map_err(io_err)?;
+    // an existing folder too
     #[cfg(unix)]
     {
-        use std::os::unix::fs::{DirBuilderExt, PermissionsExt};
-        b.mode(0o700);
-        b.create(dir).map_err(io_err)?;
+        use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700)).map_err(io_err)?;
     }
-    #[cfg(not(unix))]
-    b.create(dir).map_err(io_err)?;
     Ok(())
 }
 
