@@ -66,6 +66,15 @@ impl Gesture {
     pub fn index(self) -> usize {
         Gesture::ALL.iter().position(|g| *g == self).unwrap_or(0)
     }
+
+    /// `gestures` by name, comma-separated (`rest, wrist-flexion, fist`), for messages.
+    pub fn list(gestures: &[Gesture]) -> String {
+        gestures
+            .iter()
+            .map(|g| g.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 impl fmt::Display for Gesture {

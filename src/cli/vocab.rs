@@ -173,13 +173,7 @@ pub fn run(a: &VocabArgs, paths: &DataPaths) -> anyhow::Result<()> {
         }
         OutputFormat::Table => {
             print!("{}", table(&analysis));
-            let names = |c: &Choice| {
-                c.gestures
-                    .iter()
-                    .map(|g| g.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
+            let names = |c: &Choice| Gesture::list(&c.gestures);
             println!(
                 "screening of {} on {date}, {} arm: {} windows from session(s) {}",
                 user.id,

@@ -161,14 +161,12 @@ pub fn build_classifiers(
                 let same = record.classes.len() == vocabulary.len()
                     && record.classes.iter().all(|g| vocabulary.contains(g));
                 if !same {
-                    let names =
-                        |g: &[Gesture]| g.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ");
                     return Err(BuildError::VocabularyMismatch {
                         user: user.id.clone(),
                         arm: *arm,
                         model_id: record.id,
-                        model_classes: names(&record.classes),
-                        vocabulary: names(vocabulary),
+                        model_classes: Gesture::list(&record.classes),
+                        vocabulary: Gesture::list(vocabulary),
                     });
                 }
                 let m = TrainedModel::from_stored(&record, &weights)?;

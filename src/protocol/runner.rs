@@ -268,15 +268,12 @@ fn prepare(setup: RunnerSetup) -> Result<Prepared, RunnerError> {
         // the trials stored so far were cued from the session's gestures: a plan built from
         // others (the vocabulary changed since) would not be the session's
         if gestures != session.gestures {
-            let names = |g: &[crate::gesture::Gesture]| {
-                g.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
-            };
             return Err(RunnerError::Precondition(format!(
                 "session {} was started with the gestures {}; they are {} now (the vocabulary \
                  changed since), so it cannot be resumed: start a new session",
                 session.id,
-                names(&session.gestures),
-                names(&gestures)
+                crate::gesture::Gesture::list(&session.gestures),
+                crate::gesture::Gesture::list(&gestures)
             )));
         }
         let plan = build_plan(&resumed_protocol, &gestures, &user.vocabulary);

@@ -181,11 +181,7 @@ impl Store {
                 "the {} arm's vocabulary {} does not fit the mode mapping ({}); apply it with \
                  a mapping made for it",
                 d.arm.name(),
-                d.chosen
-                    .iter()
-                    .map(|g| g.name())
-                    .collect::<Vec<_>>()
-                    .join(", "),
+                Gesture::list(&d.chosen),
                 problems.join("; ")
             )));
         }

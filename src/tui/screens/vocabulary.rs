@@ -296,7 +296,7 @@ impl VocabularyScreen {
                 self.notice = Some(format!(
                     "stored: the {} arm's vocabulary is now {}",
                     self.arm.name(),
-                    names(&chosen.gestures)
+                    Gesture::list(&chosen.gestures)
                 ));
                 ctx.user = Some(u);
             }
@@ -348,7 +348,7 @@ impl VocabularyScreen {
                     ),
                     theme::dim(),
                 ),
-                Span::raw(names(&c.gestures)),
+                Span::raw(Gesture::list(&c.gestures)),
             ]));
             let over = v.chosen != c.gestures;
             let score = evaluate_override(
@@ -368,7 +368,7 @@ impl VocabularyScreen {
                     }),
                     if over { theme::warn() } else { theme::good() },
                 ),
-                Span::styled(names(&v.chosen), theme::good()),
+                Span::styled(Gesture::list(&v.chosen), theme::good()),
             ]));
         }
         if let Some(n) = &self.notice {
@@ -383,10 +383,6 @@ impl VocabularyScreen {
         }
         lines
     }
-}
-
-fn names(gs: &[Gesture]) -> String {
-    gs.iter().map(|g| g.name()).collect::<Vec<_>>().join(", ")
 }
 
 fn load(ctx: &mut Ctx, k: usize) -> Result<Loaded, String> {
