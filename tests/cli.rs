@@ -231,6 +231,39 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
     );
     assert!(e.contains("rec.rhd exists"), "{e}");
 
+    // an .rhd file carries its own shape: a --channels that disagrees is refused, not ignored
+    let e = fails(
+        bin(p)
+            .args(["process", "--force", "--channels", "8", "--input"])
+            .arg(&rec)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(
+        e.contains("--channels") && e.contains("header gives 256 channels"),
+        "{e}"
+    );
+    let e = fails(
+        bin(p)
+            .args(["process", "--force", "--rate", "2000", "--input"])
+            .arg(&rec)
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(e.contains("--rate") && e.contains("4000 Hz"), "{e}");
+    // an output folder that does not exist is named (not a temporary file inside it)
+    let e = fails(
+        bin(p)
+            .args(["process", "--input"])
+            .arg(&rec)
+            .arg("--out")
+            .arg(p.join("no-such-folder").join("w.csv")),
+    );
+    assert!(
+        e.contains("there is no folder") && e.contains("no-such-folder") && !e.contains("partial"),
+        "{e}"
+    );
+
     let not_rhd = p.join("bad.rhd");
     std::fs::write(&not_rhd, [0u8; 64]).unwrap();
     let e = fails(
@@ -354,6 +387,13 @@ fn bad_input_gets_a_clear_reason_and_keeps_existing_output() {
             .arg(p.join("x.rhd")),
     );
     assert!(e.contains("--seconds"), "{e}");
+    let e = fails(
+        bin(p)
+            .args(["simulate", "--seconds", "0.0001", "--out"])
+            .arg(p.join("x.rhd")),
+    );
+    assert!(e.contains("no whole sample at 4000 Hz"), "{e}");
+    assert!(!p.join("x.rhd").exists(), "nothing written");
     let e = fails(
         bin(p)
             .args(["simulate", "--seconds", "1", "--effort", "140", "--out"])

@@ -224,6 +224,26 @@ fn a_screening_day_gives_the_matrix_and_the_most_separable_set() {
     assert_eq!(j["applied"], true);
     let overridden = j["overridden"].as_bool().unwrap();
     assert_eq!(overridden, j["override_reason"].is_string());
+    // the standard template's mapping binds left wrist flexion again: refused, user unchanged
+    let e = fails(bin(d).args([
+        "user",
+        "set-mapping",
+        "--id",
+        "p1",
+        "--template",
+        "study-participant",
+    ]));
+    assert!(
+        e.contains("does not fit user p1's vocabulary (left rest, fist, pinch")
+            && e.contains("wrist-flexion"),
+        "{e}"
+    );
+    let out = stdout(
+        bin(d)
+            .args(["user", "set-mapping", "--id", "p1", "--template"])
+            .arg(&template),
+    );
+    assert!(out.contains("user p1 now uses the mode mapping"), "{out}");
     let exported = d.join("export");
     bin(d)
         .args(["export", "--user", "p1", "--out"])

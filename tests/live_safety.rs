@@ -1,7 +1,9 @@
 //! Safety of a live session, through the public API: when the stream stalls (a lost device, a
 //! hung driver), no decision arrives and the watchdog stops the robot; the clinician's stop halts
 //! it at once; whatever ends the trial, it is stored with its stops. Electrodes that went bad
-//! hold their arm at Rest, in live control and in the Motion Test that checks it.
+//! hold their arm at Rest, in live control and in the Motion Test that checks it. The runner
+//! hands the clinician's stop and the contact gate to the shared autonomy: a stop drops an
+//! alignment in progress, and an alignment waits while the gate holds an arm.
 
 use std::collections::BTreeMap;
 use std::sync::mpsc;
@@ -464,5 +466,173 @@ fn decisions_that_arrive_late_move_nothing_and_the_watchdog_stops_the_robot() {
             .any(|s| s.reason == StopReason::Watchdog),
         "{:?}",
         behind.stops
+    );
+}
+
+/// What a paced drink-from-cup trial under `align` showed: the alignment's state and the
+/// base's heading at each snapshot, with the controller's safety state.
+struct AlignRun {
+    /// (session ms, aligning?, heading rad, safety)
+    seen: Vec<(f64, bool, f64, myoteleop::control::SafetyState)>,
+    /// Session ms of the clinician's stop, if it was sent.
+    stopped_at_ms: Option<f64>,
+}
+
+/// The drink-from-cup task started where its plan grasps the cup from, turned 0.3 rad
+/// clockwise, the lift 0.1 m above the cup's grasp height (the cup is in the head camera's view).
+fn beside_the_cup() -> Task {
+    use myoteleop::robot::kinematics::{BasePose, JointState};
+    use myoteleop::robot::tasks::Subgoal;
+    let mut task = Task::new(TaskId::DrinkFromCup, 1);
+    let sim = task.start().unwrap();
+    let grasp = task
+        .plan(&sim)
+        .iter()
+        .find_map(|g| match g {
+            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => Some(*b),
+            _ => None,
+        })
+        .unwrap();
+    let cup_z = sim
+        .object_pose(myoteleop::robot::ObjectId::Cup)
+        .unwrap()
+        .translation
+        .vector
+        .z;
+    task.setup.base = BasePose::new(grasp.x_m, grasp.y_m, grasp.heading_rad - 0.3);
+    task.setup.joints = JointState {
+        lift_m: cup_z + 0.07 - 0.21 + 0.1,
+        arm_m: 0.0,
+        wrist_yaw_rad: 0.0,
+        wrist_pitch_rad: 0.0,
+        wrist_roll_rad: 0.0,
+        gripper_m: 0.09,
+        ..JointState::default()
+    };
+    task
+}
+
+/// A paced trial, every arm confidently at rest, with or without the demo's faulty contacts:
+/// the clinician asks to align to the cup once the contacts have been judged; with `stop`, the
+/// clinician stops once the alignment has turned the base, then resumes.
+fn align_then_stop(faults: bool, stop: bool) -> AlignRun {
+    use myoteleop::autonomy::assist::AlignState;
+    use myoteleop::control::SafetyState;
+    let dir = tempfile::tempdir().unwrap();
+    let mut f = always_flexion(dir.path(), faults);
+    f.per_arm = std::mem::take(&mut f.per_arm)
+        .into_iter()
+        .map(|(arm, c)| {
+            let rest: Box<dyn GestureClassifier> = Box::new(AlwaysRest(c.classes().to_vec()));
+            (arm, rest)
+        })
+        .collect();
+    let (tx, rx) = mpsc::channel();
+    let runner = LiveRunner::start(
+        LiveSetup {
+            store: f.store,
+            user: "P01".into(),
+            date: f.date,
+            source: Box::new(f.sleeves),
+            pilot: None,
+            clock: Arc::new(SystemClock::new()),
+            time: TimeBase::Paced,
+            acquisition: AcquisitionConfig::default(),
+            classifiers: BuiltClassifiers {
+                per_arm: f.per_arm,
+                description: BTreeMap::new(),
+            },
+            task: beside_the_cup(),
+            time_limit_s: 30.0,
+            speeds: MotionSpeeds::default(),
+            autonomy: myoteleop::autonomy::Condition::Align,
+            maps_dir: None,
+            snapshot_hz: 20.0,
+            cameras: None,
+        },
+        move |u| tx.send(u).is_ok(),
+    )
+    .expect("live session starts");
+    let mut run = AlignRun {
+        seen: Vec::new(),
+        stopped_at_ms: None,
+    };
+    let (mut asked, mut resumed_at) = (false, None);
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(40) {
+        let Ok(u) = rx.recv_timeout(Duration::from_millis(100)) else {
+            continue;
+        };
+        let s = match u {
+            LiveUpdate::Snapshot(s) => s,
+            LiveUpdate::Failed(e) => panic!("{e}"),
+            LiveUpdate::Ended(..) => break,
+            _ => continue,
+        };
+        let aligning = matches!(s.assist.align, AlignState::Aligning { .. });
+        run.seen
+            .push((s.now_ms, aligning, s.robot.base.heading_rad, s.safety));
+        let t0 = run.seen[0].2;
+        if !asked && s.now_ms > 700.0 {
+            asked = true;
+            runner.send(LiveCommand::Align("cup with straw".into()));
+        } else if stop
+            && run.stopped_at_ms.is_none()
+            && aligning
+            && (s.robot.base.heading_rad - t0).abs() > 0.02
+        {
+            run.stopped_at_ms = Some(s.now_ms);
+            runner.send(LiveCommand::Operator(Operator::Stop));
+        } else if s.safety == SafetyState::Halted && resumed_at.is_none() {
+            resumed_at = Some(s.now_ms);
+            runner.send(LiveCommand::Operator(Operator::Resume));
+        }
+        let watched_ms = resumed_at.or(asked.then_some(700.0)).map(|t| s.now_ms - t);
+        if watched_ms.is_some_and(|ms| ms > 2500.0) {
+            runner.send(LiveCommand::EndTrial);
+        }
+    }
+    runner.join();
+    run
+}
+
+#[test]
+fn the_clinicians_stop_drops_an_alignment_and_nothing_moves_on_its_own_after_resume() {
+    use myoteleop::control::SafetyState;
+    let run = align_then_stop(false, true);
+    let at = run
+        .stopped_at_ms
+        .expect("the alignment turned the base, then the clinician stopped");
+    let after: Vec<_> = run.seen.iter().filter(|s| s.0 > at + 300.0).collect();
+    assert!(
+        after.iter().any(|s| s.3 == SafetyState::Live),
+        "resumed and rested: {:?}",
+        run.seen.last()
+    );
+    assert!(after.iter().all(|s| !s.1), "the alignment was dropped");
+    let (first, last) = (after[0].2, after[after.len() - 1].2);
+    assert!(
+        (last - first).abs() < 0.005,
+        "the base turned {} rad after the stop",
+        last - first
+    );
+}
+
+#[test]
+fn an_alignment_waits_while_the_contact_gate_holds_an_arm() {
+    let run = align_then_stop(true, false);
+    assert!(
+        run.seen.iter().any(|s| s.1),
+        "the request was taken: {:?}",
+        run.seen.last()
+    );
+    let headings: Vec<f64> = run.seen.iter().map(|s| s.2).collect();
+    let turned = headings
+        .iter()
+        .map(|h| (h - headings[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        turned < 1e-9,
+        "the base turned {turned} rad with contacts in doubt"
     );
 }

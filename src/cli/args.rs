@@ -42,6 +42,15 @@ pub fn check_output(
     force: bool,
 ) -> anyhow::Result<()> {
     let Ok(meta) = std::fs::metadata(out) else {
+        if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty())
+            && !parent.is_dir()
+        {
+            anyhow::bail!(
+                "--out {}: there is no folder {} to write it in",
+                out.display(),
+                parent.display()
+            );
+        }
         return Ok(());
     };
     if meta.is_dir() {

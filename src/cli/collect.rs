@@ -41,7 +41,7 @@ pub struct CollectArgs {
     #[arg(long)]
     pub resume: bool,
     /// Day of the session (default today), YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub date: Option<chrono::NaiveDate>,
     /// Seed of the simulated participant and sleeves.
     #[arg(long, default_value_t = 7)]

@@ -29,7 +29,7 @@ pub struct DayArgs {
     #[arg(long)]
     pub user: String,
     /// The day (default today), YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub date: Option<chrono::NaiveDate>,
     /// Set the day's study phase.
     #[arg(long, value_enum)]
@@ -50,7 +50,7 @@ pub struct RecalibrateArgs {
     #[arg(long, default_value = "")]
     pub note: String,
     /// The day (default today), YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub date: Option<chrono::NaiveDate>,
 }
 

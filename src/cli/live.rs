@@ -47,7 +47,7 @@ pub struct LiveArgs {
     #[arg(long, value_enum, default_value_t = PilotArg::Scripted)]
     pub pilot: PilotArg,
     /// Day whose models decode (default today), YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<chrono::NaiveDate>,
     /// Seed of the simulated participant and sleeves (the collection's, for the same donning),
     /// and of the task's object placement.

@@ -115,6 +115,19 @@ pub(crate) fn parse_mains(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A session date, `YYYY-MM-DD`, in the years 2000–2099: a date outside them is a typo
+/// (0226 for 2026) that would file a day's data where no review finds it.
+pub(crate) fn parse_date(s: &str) -> Result<chrono::NaiveDate, String> {
+    let d = chrono::NaiveDate::parse_from_str(s.trim(), "%Y-%m-%d")
+        .map_err(|e| format!("'{s}' is not a date YYYY-MM-DD ({e})"))?;
+    if !(2000..=2099).contains(&chrono::Datelike::year(&d)) {
+        return Err(format!(
+            "'{s}': the year must be 2000-2099 (a typo would file the day where no review finds it)"
+        ));
+    }
+    Ok(d)
+}
+
 /// Options of the terminal interface.
 #[derive(Debug, Clone, Args)]
 pub struct TuiArgs {
@@ -231,6 +244,19 @@ fn run_tui(a: TuiArgs, paths: &DataPaths) -> anyhow::Result<()> {
 mod tests {
     use super::*;
     use clap::CommandFactory;
+
+    #[test]
+    fn dates_are_iso_and_in_this_century() {
+        assert_eq!(
+            parse_date("2026-12-14"),
+            Ok(chrono::NaiveDate::from_ymd_opt(2026, 12, 14).unwrap())
+        );
+        let e = parse_date("0226-12-14").unwrap_err();
+        assert!(e.contains("'0226-12-14'") && e.contains("2000-2099"), "{e}");
+        let e = parse_date("14/12/2026").unwrap_err();
+        assert!(e.contains("YYYY-MM-DD"), "{e}");
+        assert!(parse_date("2026-02-30").is_err());
+    }
 
     #[test]
     fn the_command_line_is_well_formed_and_mains_is_60_or_50() {

@@ -43,7 +43,7 @@ pub struct ActivateArgs {
     pub id: u64,
     /// The day the arm decodes with it from (default today), YYYY-MM-DD: the review headlines
     /// the model a day's last activation chose.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<chrono::NaiveDate>,
     /// Why, kept in the activation log; required when `--day` is before today, since that
     /// changes which model an earlier day's review reports.

@@ -28,7 +28,7 @@ pub struct MotionTestArgs {
     pub user: String,
     /// Day of the test and of the collection data the classifier is built from (default today),
     /// YYYY-MM-DD.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<chrono::NaiveDate>,
     /// Run the simulated sleeves this many times faster than real time.
     #[arg(long)]

@@ -19,7 +19,7 @@ pub struct QuestionnaireArgs {
     #[arg(long)]
     pub user: String,
     /// Day of the task trial (default today), YYYY-MM-DD; with --list, only that day.
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<NaiveDate>,
     /// The task trial answered about: its number in the day's trials (1 = the day's first), as
     /// `myoteleop live` stored them.

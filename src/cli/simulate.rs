@@ -77,6 +77,13 @@ pub fn run(a: &SimulateArgs) -> anyhow::Result<()> {
         effort_pct: a.effort,
     });
     let total = (a.seconds * fs).round() as usize;
+    if total == 0 {
+        bail!(
+            "invalid --seconds {}: that is no whole sample at {fs} Hz (at least {} s)",
+            a.seconds,
+            0.5 / fs
+        );
+    }
     let tmp = a.out.with_extension("rhd.partial");
     let mut writer = RhdWriter::create(&tmp, fs, &two_sleeve_channel_names())?;
     let mut frames = Vec::new();

@@ -30,7 +30,7 @@ pub struct StudyArgs {
     /// Study day 1, YYYY-MM-DD (default: so that the last day is today). Each day's donning
     /// is drawn from the seed and the date: the same --seed and --start repeat a run on the
     /// same kind of CPU (AVX-512 and AVX2 kernels round differently, and the days diverge).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub start: Option<NaiveDate>,
     /// Daily collection sessions before each day's first training (the paper: 2–6 a day
     /// with re-collections).

@@ -35,7 +35,7 @@ pub struct TrainArgs {
     #[arg(long)]
     pub user: String,
     /// The day to train for, YYYY-MM-DD (default: the latest day with collection data).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<NaiveDate>,
     /// Train one arm only (default: every arm in use).
     #[arg(long, value_enum)]

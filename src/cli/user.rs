@@ -1,4 +1,5 @@
-//! `myoteleop user create|list`: users are created from a profile template.
+//! `myoteleop user create|list|set-mapping`: users are created from a profile template, and
+//! take a template's mode mapping when their vocabulary changed.
 
 use std::path::{Path, PathBuf};
 
@@ -17,6 +18,20 @@ pub enum UserCommand {
     Create(CreateArgs),
     /// List the users in the database.
     List,
+    /// Give a user the mode mapping of a template made for their vocabulary (after a
+    /// vocabulary change left the old mapping binding gestures the user no longer has).
+    SetMapping(SetMappingArgs),
+}
+
+/// Options of `user set-mapping`.
+#[derive(Debug, Clone, Args)]
+pub struct SetMappingArgs {
+    /// The user's id.
+    #[arg(long)]
+    pub id: String,
+    /// Profile template whose mapping to take: a TOML file or a built-in name.
+    #[arg(long, value_name = "FILE|NAME")]
+    pub template: String,
 }
 
 /// Options of `user create`.
@@ -73,6 +88,19 @@ pub fn run(cmd: &UserCommand, paths: &DataPaths) -> anyhow::Result<()> {
                 t.name,
                 vocab_text(&u),
                 u.id
+            );
+        }
+        UserCommand::SetMapping(a) => {
+            let t = load_template(&a.template)?;
+            let u = store
+                .set_mapping(&a.id, &t.mapping)
+                .with_context(|| format!("user {}: mapping of template {}", a.id, t.name))?;
+            println!(
+                "user {} now uses the mode mapping of template {} ({} bindings; {})",
+                u.id,
+                t.name,
+                u.mapping.bindings.len(),
+                vocab_text(&u)
             );
         }
         UserCommand::List => {

@@ -26,7 +26,7 @@ pub struct VocabArgs {
     #[arg(long, value_name = "K")]
     pub size: usize,
     /// Screening day, YYYY-MM-DD (default: the latest day with screening data).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_date, value_name = "YYYY-MM-DD")]
     pub day: Option<NaiveDate>,
     #[arg(long, value_enum, default_value = "table")]
     pub format: OutputFormat,

@@ -12,8 +12,10 @@
 //!   The operator's "next mode" (the clinician's key, the voice stand-in) switches at once.
 //! - **Safety** (on doubt, stop): no decision for `decision_timeout_ms` stops all motion
 //!   (watchdog); the clinician's stop halts until resumed; gesture control off stops and ignores
-//!   gestures; Rest on every arm while a command is still running stops at once; two arms driving
-//!   one axis in opposite directions drive neither. After any stop, and after any mode switch
+//!   gestures; Rest on every arm while a command is still running stops at once, and so does a
+//!   decision that no longer asks for the running command's motions (a gesture the mode does not
+//!   bind, a changed motion: the new one waits for the next slot); two arms driving one axis in
+//!   opposite directions drive neither. After any stop, and after any mode switch
 //!   (the chord, the operator's, automatic switching), motion resumes only once every arm has
 //!   decided Rest, so a gesture still held does not lurch the robot — after a switch it would
 //!   mean another motion (driving the base forward becomes lowering the lift).
@@ -88,6 +90,8 @@ pub enum StopReason {
     Clinician,
     GestureControlOff,
     ModeChanged,
+    /// The decided gestures no longer ask for the running command's motions.
+    IntentChanged,
 }
 
 /// Who switched the mode.
@@ -162,6 +166,8 @@ pub struct Controller {
     last_slot: Option<i64>,
     /// End of the running command, if one is running.
     running_until_ms: Option<f64>,
+    /// The running command's motions (meaningful while `running_until_ms` is in the future).
+    running_motions: Vec<(Arm, Motion)>,
     chord_since_ms: Option<f64>,
     chord_latched: bool,
     /// Since when a gesture that opens the gripper has been decided, without the chord.
@@ -208,6 +214,7 @@ impl Controller {
             last_decision_ms: None,
             last_slot: None,
             running_until_ms: None,
+            running_motions: Vec::new(),
             chord_since_ms: None,
             chord_latched: false,
             open_since_ms: None,
@@ -409,20 +416,23 @@ impl Controller {
             }
             return out;
         }
-        let slot = (now_ms / self.slot_ms).floor() as i64;
-        if self.last_slot.is_some_and(|s| s >= slot) {
-            return out;
-        }
         let open_ok = self
             .open_since_ms
             .is_some_and(|t| now_ms - t >= self.hold_ms - 1e-9);
         let motions = self.motions(&gesture, open_ok);
-        if motions.is_empty() {
+        // the running command no longer says what the user asks: stop it now, not at its
+        // slot's end (a changed motion waits for the next slot, as the rate limit says)
+        if self.running_until_ms.is_some_and(|u| u > now_ms) && motions != self.running_motions {
+            self.stop(now_ms, StopReason::IntentChanged, &mut out);
+        }
+        let slot = (now_ms / self.slot_ms).floor() as i64;
+        if motions.is_empty() || self.last_slot.is_some_and(|s| s >= slot) {
             return out;
         }
         self.last_slot = Some(slot);
         let until_ms = (slot + 1) as f64 * self.slot_ms;
         self.running_until_ms = Some(until_ms);
+        self.running_motions.clone_from(&motions);
         self.last_command_ms = Some(now_ms);
         if let Some(since) = self.switch_pending_since_ms.take() {
             self.stats.switching_time_ms += now_ms - since;
@@ -594,6 +604,44 @@ mod tests {
         );
         // nothing running: rest says nothing
         assert!(c.on_decision(200.0, &d(Rest, Rest)).is_empty());
+    }
+
+    #[test]
+    fn a_decision_that_no_longer_asks_for_the_running_motion_stops_it_within_its_slot() {
+        let mut c = controller();
+        assert_eq!(commands(&c.on_decision(0.0, &d(Flex, Rest))).len(), 1);
+        // the same motion again in the slot: it runs on, nothing new
+        assert!(c.on_decision(30.0, &d(Flex, Rest)).is_empty());
+        // another motion: the running one stops now, the new one waits for the next slot
+        let stop = ControlOutput::Stop {
+            at_ms: 40.0,
+            reason: StopReason::IntentChanged,
+        };
+        assert_eq!(c.on_decision(40.0, &d(Flex, Flex)), vec![stop]);
+        let next = c.on_decision(100.0, &d(Flex, Flex));
+        assert_eq!(
+            commands(&next)[0].motions,
+            vec![
+                (Arm::Left, Motion::BaseForward),
+                (Arm::Right, Motion::ArmRetract)
+            ]
+        );
+        // a gesture the mode does not bind (left extension in arm-gripper) stops at once
+        c.switch_to(150.0, Mode::ArmGripper, SwitchSource::Operator);
+        assert!(c.on_decision(160.0, &d(Rest, Rest)).is_empty());
+        assert_eq!(commands(&c.on_decision(200.0, &d(Rest, Ext))).len(), 1);
+        let out = c.on_decision(240.0, &d(Ext, Rest));
+        assert_eq!(
+            out,
+            vec![ControlOutput::Stop {
+                at_ms: 240.0,
+                reason: StopReason::IntentChanged
+            }]
+        );
+        assert!(
+            c.on_decision(260.0, &d(Ext, Rest)).is_empty(),
+            "stopped once"
+        );
     }
 
     #[test]

@@ -71,7 +71,7 @@ impl ArmDecoder {
                 self.classifier.probabilities(heatmap, &mut self.probs);
                 self.filter.push(&self.probs)
             }
-            // a short frame is doubt: the filter sees non-finite input and votes Rest
+            // a short frame is doubt: the filter sees non-finite input and decides Rest at once
             None => self.filter.push(&[f32::NAN]),
         };
         let gesture = self
@@ -175,10 +175,14 @@ mod tests {
         assert_eq!(out[5].gesture, Gesture::Fist);
         assert_eq!(out[5].votes, 6);
         assert!((out[5].confidence - 0.9).abs() < 1e-6);
-        // a frame without this arm's channels is doubt: Rest votes accumulate
+        // a frame without this arm's channels is doubt: Rest at once
         let short = vec![1.0f32; 10];
-        let after: Vec<_> = (0..11).map(|_| d.decide(&short)[0].gesture).collect();
-        assert_eq!(*after.last().expect("decisions"), Gesture::Rest);
+        assert_eq!(d.decide(&short)[0].gesture, Gesture::Rest);
+        assert_eq!(
+            d.decide(&frame)[0].gesture,
+            Gesture::Rest,
+            "warming up again"
+        );
     }
 
     #[test]

@@ -16,7 +16,9 @@
 //! Warm-up: before the vote window has filled, votes are counted over the predictions so far
 //! and the threshold stays `vote_min_agree`, so nothing but Rest can be issued before the
 //! `vote_min_agree`-th stride. Bad input — the wrong number of probabilities, or any that is not
-//! finite — is a Rest prediction and leaves the average untouched: on doubt, Rest.
+//! finite — is doubt about the whole data path: the filter forgets its average and its votes and
+//! decides Rest at once (a running gesture does not coast on its old votes for ~200 ms), and
+//! warms up again from the next good stride: on doubt, Rest.
 
 use std::collections::VecDeque;
 
@@ -209,20 +211,19 @@ impl StabilityFilter {
 
     /// Takes one stride's probabilities; returns the decision: a class index, or the rest index.
     pub fn push(&mut self, probs: &[f32]) -> usize {
-        let prediction =
-            if probs.len() == self.smoothed.len() && probs.iter().all(|p| p.is_finite()) {
-                if self.primed {
-                    for (s, p) in self.smoothed.iter_mut().zip(probs) {
-                        *s = self.alpha * p + (1.0 - self.alpha) * *s;
-                    }
-                } else {
-                    self.smoothed.copy_from_slice(probs);
-                    self.primed = true;
-                }
-                self.gated()
-            } else {
-                self.rest
-            };
+        if probs.len() != self.smoothed.len() || !probs.iter().all(|p| p.is_finite()) {
+            self.reset();
+            return self.rest;
+        }
+        if self.primed {
+            for (s, p) in self.smoothed.iter_mut().zip(probs) {
+                *s = self.alpha * p + (1.0 - self.alpha) * *s;
+            }
+        } else {
+            self.smoothed.copy_from_slice(probs);
+            self.primed = true;
+        }
+        let prediction = self.gated();
         if self.votes.len() == self.window
             && let Some(old) = self.votes.pop_front()
         {
@@ -334,11 +335,7 @@ mod tests {
             assert_eq!(f.push(&[f32::NAN, 1.0]), 2);
             assert_eq!(f.push(&[1.0]), 2);
         }
-        assert_eq!(
-            f.smoothed(),
-            &[0.0, 0.0],
-            "bad input leaves the average alone"
-        );
+        assert_eq!(f.smoothed(), &[0.0, 0.0], "bad input forgets the average");
         assert!(matches!(
             StabilityFilter::new(
                 &StabilityParams {
@@ -355,6 +352,20 @@ mod tests {
         ));
         assert!(StabilityFilter::new(&StabilityParams::default(), 2, 3).is_err());
         assert!(StabilityFilter::new(&StabilityParams::default(), 0, 0).is_err());
+    }
+
+    #[test]
+    fn one_bad_stride_stops_an_issued_class_at_once_and_warm_up_starts_again() {
+        let mut f = filter(2, 0);
+        let a = [0.0, 1.0];
+        let out: Vec<usize> = (0..8).map(|_| f.push(&a)).collect();
+        assert_eq!(out[7], 1, "issued");
+        // 8 votes for a: a vote on Rest would keep a issued for 3 more strides
+        assert_eq!(f.push(&[f32::INFINITY, 0.0]), 0, "rest at once");
+        assert_eq!(f.votes_for(1), 0);
+        let out: Vec<usize> = (0..6).map(|_| f.push(&a)).collect();
+        assert_eq!(out, vec![0, 0, 0, 0, 0, 1], "six good strides again");
+        assert_eq!(f.push(&[1.0]), 0, "a short frame too");
     }
 
     #[test]

@@ -54,7 +54,11 @@ pub fn open_file(spec: &FileSpec) -> Result<Box<dyn SignalSource>, SignalError> 
             )
         })?;
     match format {
-        FileFormat::Rhd => Ok(Box::new(RhdSource::open(&spec.path)?)),
+        FileFormat::Rhd => {
+            let source = RhdSource::open(&spec.path)?;
+            check_rhd_shape(spec, source.info())?;
+            Ok(Box::new(source))
+        }
         FileFormat::F32 => {
             let channels = spec.channels.ok_or_else(|| {
                 SignalError::invalid(
@@ -79,6 +83,34 @@ pub fn open_file(spec: &FileSpec) -> Result<Box<dyn SignalSource>, SignalError> 
             Ok(Box::new(RawF32Source::open(&spec.path, channels, rate)?))
         }
     }
+}
+
+/// An .rhd file carries its own channel count and rate: `--channels`/`--rate` given with one
+/// must agree with its header, so a user who thinks they are overriding it is told they are not.
+fn check_rhd_shape(spec: &FileSpec, info: &super::StreamInfo) -> Result<(), SignalError> {
+    if let Some(c) = spec.channels.filter(|&c| c != info.n_channels) {
+        return Err(SignalError::invalid(
+            "--channels",
+            c.to_string(),
+            format!(
+                "{} is an .rhd file, whose header gives {} channels; --channels is for raw f32 files",
+                spec.path.display(),
+                info.n_channels
+            ),
+        ));
+    }
+    if let Some(r) = spec.rate_hz.filter(|&r| r != info.sample_rate_hz) {
+        return Err(SignalError::invalid(
+            "--rate",
+            r.to_string(),
+            format!(
+                "{} is an .rhd file, whose header gives {} Hz; --rate is for raw f32 files",
+                spec.path.display(),
+                info.sample_rate_hz
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

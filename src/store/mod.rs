@@ -30,6 +30,7 @@ pub mod records;
 pub mod schema;
 mod sessions;
 mod task_trials;
+pub mod text;
 mod users;
 mod vocab;
 

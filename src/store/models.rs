@@ -131,25 +131,12 @@ pub const MAX_ACTIVATION_REASON_CHARS: usize = 500;
 /// [`MAX_ACTIVATION_REASON_CHARS`] or holding control characters (it is printed in tables).
 fn check_reason(reason: &str) -> Result<String, StoreError> {
     let r = reason.trim();
-    let chars = r.chars().count();
     if r.is_empty() {
         return Err(StoreError::Invalid(
             "the activation's reason is empty: say why in a few words".into(),
         ));
     }
-    if chars > MAX_ACTIVATION_REASON_CHARS {
-        return Err(StoreError::Invalid(format!(
-            "the activation's reason is {chars} characters long; at most \
-             {MAX_ACTIVATION_REASON_CHARS}"
-        )));
-    }
-    if r.chars().any(char::is_control) {
-        return Err(StoreError::Invalid(
-            "the activation's reason holds a control character (a line break or tab): write it \
-             on one line"
-                .into(),
-        ));
-    }
+    super::text::check_line("the activation's reason", r, MAX_ACTIVATION_REASON_CHARS)?;
     Ok(r.to_string())
 }
 

@@ -2,15 +2,29 @@
 
 use chrono::NaiveDate;
 
+use crate::control::ModeMapping;
+use crate::gesture::Gesture;
+
 use super::Store;
 use super::error::StoreError;
 use super::records::{Day, DonningRecord, RecalibrationEvent, User, validate_user_id};
 use super::schema::{self, date_text};
+use super::text;
+
+/// A display name is one line of 1 to [`text::MAX_NAME_CHARS`] characters.
+fn check_display_name(u: &User) -> Result<(), StoreError> {
+    let what = format!("user {}'s display name", u.id);
+    if u.display_name.trim().is_empty() {
+        return Err(StoreError::Invalid(format!("{what} is empty")));
+    }
+    text::check_line(&what, &u.display_name, text::MAX_NAME_CHARS)
+}
 
 impl Store {
     /// Adds a user; refuses an invalid or existing id.
     pub fn create_user(&self, u: &User) -> Result<(), StoreError> {
         validate_user_id(&u.id)?;
+        check_display_name(u)?;
         let value = schema::encode("user", u)?;
         let _g = self.lock();
         let prev = self
@@ -54,6 +68,7 @@ impl Store {
     /// Replaces a stored user (same id); refuses an unknown one.
     pub fn update_user(&self, u: &User) -> Result<(), StoreError> {
         validate_user_id(&u.id)?;
+        check_display_name(u)?;
         let value = schema::encode("user", u)?;
         let _g = self.lock();
         self.require_user(&u.id)?;
@@ -62,6 +77,31 @@ impl Store {
             .insert(schema::user_key(&u.id), value)
             .map_err(|e| self.db_err(e))?;
         self.sync()
+    }
+
+    /// Replaces the user's mode mapping with `mapping` (a template's, after a vocabulary
+    /// change), refusing one that binds a gesture outside the user's vocabulary or leaves a
+    /// mode without motion; the stored user is unchanged then.
+    pub fn set_mapping(&self, id: &str, mapping: &ModeMapping) -> Result<User, StoreError> {
+        let mut u = self
+            .user(id)?
+            .ok_or_else(|| StoreError::UnknownUser { id: id.to_string() })?;
+        let problems = mapping.problems(|arm| u.vocabulary.get(&arm).cloned().unwrap_or_default());
+        if !problems.is_empty() {
+            let vocab: Vec<String> = u
+                .vocabulary
+                .iter()
+                .map(|(arm, g)| format!("{} {}", arm.name(), Gesture::list(g)))
+                .collect();
+            return Err(StoreError::Invalid(format!(
+                "the mapping does not fit user {id}'s vocabulary ({}): {}",
+                vocab.join("; "),
+                problems.join("; ")
+            )));
+        }
+        u.mapping = mapping.clone();
+        self.update_user(&u)?;
+        Ok(u)
     }
 
     /// Fails with `UnknownUser` (or `InvalidUserId`) unless `id` is stored.
@@ -82,6 +122,11 @@ impl Store {
     /// Creates or replaces the user's record of `d.date`.
     pub fn put_day(&self, user: &str, d: &Day) -> Result<(), StoreError> {
         schema::check_date(d.date)?;
+        text::check_line(
+            &format!("the notes field of {}", date_text(d.date)),
+            &d.notes,
+            text::MAX_NOTE_CHARS,
+        )?;
         let value = schema::encode("day", d)?;
         let _g = self.lock();
         self.require_user(user)?;
@@ -119,6 +164,7 @@ impl Store {
 
     /// Logs a recalibration (after the user's others of that day).
     pub fn add_recalibration(&self, e: &RecalibrationEvent) -> Result<u32, StoreError> {
+        text::check_line("the recalibration's note", &e.note, text::MAX_NOTE_CHARS)?;
         self.append_per_day(
             &self.inner.recalibrations,
             "recalibration",
@@ -302,6 +348,63 @@ mod tests {
         let e = s.update_user(&user("p02")).unwrap_err();
         assert!(matches!(e, StoreError::UnknownUser { .. }), "{e}");
         assert!(s.user("nobody").unwrap().is_none());
+    }
+
+    #[test]
+    fn names_and_notes_are_one_bounded_line_and_a_refusal_stores_nothing() {
+        let (_d, s) = store();
+        let mut u = user("p01");
+        u.display_name = "x".repeat(81);
+        let e = s.create_user(&u).unwrap_err().to_string();
+        assert!(e.contains("p01's display name is 81 characters"), "{e}");
+        assert!(s.user("p01").unwrap().is_none(), "nothing stored");
+        u.display_name = "  ".into();
+        assert!(
+            s.create_user(&u)
+                .unwrap_err()
+                .to_string()
+                .contains("is empty")
+        );
+        s.create_user(&user("p01")).unwrap();
+        u.display_name = "Jo\nDoe".into();
+        assert!(s.update_user(&u).is_err());
+        assert_eq!(s.user("p01").unwrap().unwrap().display_name, "Someone");
+        let day = |notes: String| Day {
+            date: date(2),
+            phase: Phase::Exploratory,
+            notes,
+        };
+        s.put_day("p01", &day("sleeve re-donned at 10:40".into()))
+            .unwrap();
+        let e = s
+            .put_day("p01", &day("a\tb".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("the notes field of 2025-03-02 holds a control character"),
+            "{e}"
+        );
+        let e = s
+            .put_day("p01", &day("n".repeat(text::MAX_NOTE_CHARS + 1)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at most 1000"), "{e}");
+        assert_eq!(
+            s.day("p01", date(2)).unwrap().unwrap().notes,
+            "sleeve re-donned at 10:40"
+        );
+        let e = s
+            .add_recalibration(&RecalibrationEvent {
+                user: "p01".into(),
+                date: date(2),
+                at_utc: "t".into(),
+                reason: RecalibrationReason::Other,
+                note: "two\nlines".into(),
+            })
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the recalibration's note holds"), "{e}");
+        assert!(s.recalibrations("p01", None).unwrap().is_empty());
     }
 
     #[test]
