@@ -244,6 +244,36 @@ fn a_screening_day_gives_the_matrix_and_the_most_separable_set() {
             .arg(&template),
     );
     assert!(out.contains("user p1 now uses the mode mapping"), "{out}");
+    // back to the standardized left arm: the fist-pinch mapping no longer fits, and the
+    // refusal names the built-in template made for the set, which then applies it
+    let back = [
+        "vocab",
+        "--user",
+        "p1",
+        "--arm",
+        "left",
+        "--size",
+        "5",
+        "--choose",
+        "rest,wrist-flexion,wrist-extension,pronation,supination",
+        "--reason",
+        "back to the standardized set",
+        "--apply",
+    ];
+    let e = fails(bin(d).args(back));
+    assert!(
+        e.contains("built-in template study-participant is made for it: pass --mapping-from study-participant"),
+        "{e}"
+    );
+    stdout(
+        bin(d)
+            .args(back)
+            .args(["--mapping-from", "study-participant"]),
+    );
+    let users = stdout(bin(d).args(["user", "list"]));
+    assert!(users.contains("left 5, right 3"), "{users}");
+    // and again the fist-pinch set, with its template, for the export below
+    stdout(bin(d).args(apply).arg("--mapping-from").arg(&template));
     let exported = d.join("export");
     bin(d)
         .args(["export", "--user", "p1", "--out"])

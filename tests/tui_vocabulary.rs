@@ -27,10 +27,16 @@ fn db(dir: &Path) -> PathBuf {
     dir.join("data").join("myoteleop.db")
 }
 
-/// A user with a screening session of `gestures`: each gesture lights its own band of channels.
+/// A study-participant user with a screening session of `gestures`: each gesture lights its own
+/// band of channels.
 fn seed(dir: &Path, gestures: &[Gesture]) {
+    seed_from(dir, "study-participant", gestures)
+}
+
+/// [`seed`] for a user created from the built-in `template`.
+fn seed_from(dir: &Path, template: &str, gestures: &[Gesture]) {
     let store = Store::open(&db(dir)).unwrap();
-    let t = ProfileTemplate::builtin("study-participant").unwrap();
+    let t = ProfileTemplate::builtin(template).unwrap();
     let u = User::from_template("P01", "First", &t, "2026-12-14T08:00:00Z".into()).unwrap();
     store.create_user(&u).unwrap();
     let s = store
@@ -239,7 +245,8 @@ fn an_override_is_stored_with_its_reason_and_becomes_the_vocabulary() {
     assert!(
         notice.starts_with("decision stored, vocabulary not changed: the left arm's vocabulary")
             && notice.contains("does not fit the mode mapping")
-            && notice.contains("--mapping-from TEMPLATE"),
+            && notice.contains("no built-in template is made for this set")
+            && notice.contains("--mapping-from"),
         "{notice}"
     );
     let store = a.store().unwrap();
@@ -261,6 +268,76 @@ fn an_override_is_stored_with_its_reason_and_becomes_the_vocabulary() {
     assert!(!a.vocabulary().typing_reason());
     let d = a.store().unwrap().vocab_decisions("P01", None).unwrap();
     assert_eq!((d.len(), d[1].overridden), (2, false));
+}
+
+#[test]
+fn a_reduced_set_the_mapping_refuses_is_applied_with_the_template_made_for_it_on_m() {
+    let dir = tempfile::tempdir().unwrap();
+    seed_from(dir.path(), "exploratory", &Gesture::ALL[..5]);
+    let mut a = app(dir.path());
+    open_vocabulary(&mut a);
+    press(&mut a, KeyCode::Right);
+    assert_eq!(a.vocabulary().arm(), Arm::Right);
+    key(&mut a, '-');
+    key(&mut a, '-');
+    assert_eq!(a.vocabulary().k(), 3);
+    // the paper's standardized right arm: rest and the two wrist motions
+    let wanted = [
+        Gesture::Rest,
+        Gesture::WristFlexion,
+        Gesture::WristExtension,
+    ];
+    let view = a.vocabulary().view().unwrap().clone();
+    for g in &view.analysis.means.gestures {
+        if view.chosen.contains(g) != wanted.contains(g) {
+            key(&mut a, ' ');
+        }
+        press(&mut a, KeyCode::Down);
+    }
+    let chosen = a.vocabulary().view().unwrap().chosen.clone();
+    assert_eq!(chosen.len(), 3);
+    assert!(wanted.iter().all(|g| chosen.contains(g)));
+    press(&mut a, KeyCode::Enter);
+    if a.vocabulary().typing_reason() {
+        for c in "the paper's day 6".chars() {
+            key(&mut a, c);
+        }
+        press(&mut a, KeyCode::Enter);
+    }
+    // the exploratory mapping binds right pronation and supination: refused, with the offer
+    let notice = a.vocabulary().notice().unwrap().to_string();
+    assert!(
+        notice.starts_with("decision stored, vocabulary not changed")
+            && notice.contains("Template study-participant is made for this set: m applies"),
+        "{notice}"
+    );
+    assert_eq!(
+        a.store().unwrap().user("P01").unwrap().unwrap().vocabulary[&Arm::Right].len(),
+        5
+    );
+    key(&mut a, 'm');
+    let notice = a.vocabulary().notice().unwrap().to_string();
+    assert!(
+        notice.contains("the right arm's vocabulary is now")
+            && notice.contains("mode mapping of template study-participant"),
+        "{notice}"
+    );
+    let u = a.store().unwrap().user("P01").unwrap().unwrap();
+    assert_eq!(u.vocabulary[&Arm::Right], chosen);
+    assert_eq!(
+        u.mapping,
+        ProfileTemplate::builtin("study-participant")
+            .unwrap()
+            .mapping
+    );
+    // m again: nothing left to apply
+    key(&mut a, 'm');
+    assert!(
+        a.vocabulary()
+            .notice()
+            .unwrap()
+            .starts_with("nothing to apply")
+    );
 }
 
 #[test]

@@ -12,6 +12,7 @@ use serde_json::json;
 use crate::gesture::Gesture;
 use crate::learn::vocabulary::{Analysis, Choice, DecisionContext, evaluate_override};
 use crate::paths::DataPaths;
+use crate::profile::ProfileTemplate;
 use crate::signal::Arm;
 use crate::store::{Store, StoreError};
 
@@ -139,7 +140,21 @@ pub fn run(a: &VocabArgs, paths: &DataPaths) -> anyhow::Result<()> {
         store
             .apply_vocab_decision(&decision, mapping.as_ref())
             .map_err(|e| match &a.mapping_from {
-                None => anyhow!("{e}: pass --mapping-from TEMPLATE (e.g. study-participant)"),
+                None => {
+                    let mut after = user.vocabulary.clone();
+                    after.insert(arm, chosen.gestures.clone());
+                    match ProfileTemplate::builtins_for(&after).first() {
+                        Some(t) => anyhow!(
+                            "{e}: built-in template {} is made for it: pass --mapping-from {}",
+                            t.name,
+                            t.name
+                        ),
+                        None => anyhow!(
+                            "{e}: pass --mapping-from TEMPLATE with a template made for it \
+                             (no built-in one is)"
+                        ),
+                    }
+                }
                 Some(t) => anyhow!("{e}: the mapping of template {t} does not fit either"),
             })?;
     }

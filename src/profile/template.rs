@@ -120,6 +120,36 @@ impl ProfileTemplate {
             .and_then(|(_, t)| t.clone())
     }
 
+    /// The built-in templates made for `vocabulary` (the same gestures on every arm, and a
+    /// mode mapping that fits them), the demonstration's last: what a vocabulary change can
+    /// take its mode mapping from (the paper's move from the exploratory to the standardized
+    /// phase is exactly this).
+    pub fn builtins_for(vocabulary: &BTreeMap<Arm, Vec<Gesture>>) -> Vec<ProfileTemplate> {
+        let as_sets = |v: &BTreeMap<Arm, Vec<Gesture>>| {
+            v.iter()
+                .map(|(arm, g)| {
+                    (
+                        *arm,
+                        g.iter().copied().collect::<std::collections::BTreeSet<_>>(),
+                    )
+                })
+                .collect::<BTreeMap<_, _>>()
+        };
+        let wanted = as_sets(vocabulary);
+        let mut out: Vec<ProfileTemplate> = BUILTIN
+            .iter()
+            .filter_map(|(n, _)| Self::builtin(n))
+            .filter(|t| {
+                as_sets(&t.vocabulary) == wanted
+                    && t.mapping
+                        .problems(|arm| vocabulary.get(&arm).cloned().unwrap_or_default())
+                        .is_empty()
+            })
+            .collect();
+        out.sort_by_key(|t| t.name == "demo");
+        out
+    }
+
     fn validate(path: &Path, text: &str, f: TemplateFile) -> Result<Self, ConfigError> {
         let at = |span: std::ops::Range<usize>, field: &str, msg: String| {
             ConfigError::at(path, text, span, field, msg)
@@ -188,7 +218,11 @@ impl ProfileTemplate {
         };
         if let Some((field, value, msg)) = stability.problems().into_iter().next() {
             let mut e = match stability_span {
-                Some(span) => at(span, &format!("stability.{field}"), msg.to_string()),
+                Some(span) => at(
+                    crate::config_file::value_span_in(text, span.clone(), field).unwrap_or(span),
+                    &format!("stability.{field}"),
+                    msg.to_string(),
+                ),
                 None => ConfigError::general(path, format!("stability.{field}"), msg),
             };
             e.value = Some(value);
@@ -249,6 +283,36 @@ mod tests {
     }
 
     #[test]
+    fn a_reduced_right_arm_is_offered_the_standardized_mapping_and_others_nothing() {
+        let exploratory = ProfileTemplate::builtin("exploratory").unwrap();
+        let mut reduced = exploratory.vocabulary.clone();
+        // the paper's day 6: the right arm keeps rest and the two wrist motions, in any order
+        reduced.insert(
+            Arm::Right,
+            vec![
+                Gesture::WristExtension,
+                Gesture::Rest,
+                Gesture::WristFlexion,
+            ],
+        );
+        let names: Vec<String> = ProfileTemplate::builtins_for(&reduced)
+            .into_iter()
+            .map(|t| t.name)
+            .collect();
+        assert_eq!(names, ["study-participant", "demo"]);
+        let names: Vec<String> = ProfileTemplate::builtins_for(&exploratory.vocabulary)
+            .into_iter()
+            .map(|t| t.name)
+            .collect();
+        assert_eq!(names, ["exploratory"]);
+        reduced.insert(
+            Arm::Left,
+            vec![Gesture::Rest, Gesture::Fist, Gesture::Pinch],
+        );
+        assert!(ProfileTemplate::builtins_for(&reduced).is_empty());
+    }
+
+    #[test]
     fn bad_templates_are_located() {
         let base = "name = \"x\"\narms = [\"left\"]\n[vocabulary]\nleft = [\"rest\", \"fist\"]\n";
         let e = ProfileTemplate::parse(Path::new("p.toml"), &base.replace("\"fist\"", "\"wave\""))
@@ -268,6 +332,11 @@ mod tests {
         .unwrap_err();
         assert_eq!(e.field, "stability.vote_min_agree", "{e}");
         assert_eq!(e.value.as_deref(), Some("6"));
+        assert_eq!(
+            (e.line, e.column),
+            (Some(7), Some(18)),
+            "the field's own line: {e}"
+        );
         let e = ProfileTemplate::parse(
             Path::new("p.toml"),
             &format!("{base}[[mapping]]\nmode = \"wrist\"\narm = \"left\"\ngesture = \"pinch\"\nmotion = \"lift-up\"\n"),

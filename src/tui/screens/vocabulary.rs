@@ -16,9 +16,10 @@ use ratatui::widgets::{Block, Paragraph, Widget, Wrap};
 
 use crate::gesture::Gesture;
 use crate::learn::vocabulary::{Analysis, Choice, DecisionContext, evaluate_override};
+use crate::profile::ProfileTemplate;
 use crate::signal::Arm;
 use crate::signal::layout::{GRID_COLS, GRID_ROWS};
-use crate::store::SessionId;
+use crate::store::{SessionId, VocabDecision};
 use crate::tui::app::Message;
 use crate::tui::calib::{Ctx, now_utc};
 use crate::tui::screens::{Nav, Screen, ScreenId};
@@ -34,6 +35,10 @@ const KEYS: &[(&str, &str)] = &[
     (
         "Enter",
         "accept: store the decision, set the arm's vocabulary",
+    ),
+    (
+        "m",
+        "after a refused set: apply it with the offered template's mode mapping",
     ),
     ("r", "reload the screening data"),
     ("Esc", "back to the dashboard (cancels typing a reason)"),
@@ -78,6 +83,9 @@ pub struct VocabularyScreen {
     cursor: usize,
     /// Typing the reason of an override.
     reason: Option<TextInput>,
+    /// A stored decision the user's mode mapping did not fit, and the built-in template made
+    /// for its set that `m` applies it with.
+    offer: Option<(VocabDecision, ProfileTemplate)>,
 }
 
 impl Default for VocabularyScreen {
@@ -90,6 +98,7 @@ impl Default for VocabularyScreen {
             k: 3,
             cursor: 0,
             reason: None,
+            offer: None,
         }
     }
 }
@@ -101,6 +110,7 @@ impl VocabularyScreen {
         self.error = None;
         self.notice = None;
         self.reason = None;
+        self.offer = None;
         self.cursor = 0;
         match load(ctx, self.k) {
             Ok(l) => {
@@ -182,6 +192,7 @@ impl VocabularyScreen {
         match key.code {
             KeyCode::Esc => return Nav::Go(ScreenId::Dashboard),
             KeyCode::Char('r') => self.enter(ctx),
+            KeyCode::Char('m') => self.apply_offer(ctx),
             KeyCode::Left | KeyCode::Right | KeyCode::Tab => {
                 self.arm = if self.arm == Arm::Left {
                     Arm::Right
@@ -257,6 +268,7 @@ impl VocabularyScreen {
     /// Stores the decision for the arm in front and applies it to the user.
     fn accept(&mut self, ctx: &mut Ctx, reason: Option<String>) {
         self.reason = None;
+        self.offer = None;
         let Some(l) = &self.loaded else { return };
         let Ok(v) = &l.arms[self.arm.index()] else {
             return;
@@ -301,11 +313,52 @@ impl VocabularyScreen {
                 ctx.user = Some(u);
             }
             Err(e) => {
-                self.notice = Some(format!(
-                    "decision stored, vocabulary not changed: {e} (`myoteleop vocab --apply \
-                     --mapping-from TEMPLATE`)"
-                ))
+                let mut after = ctx
+                    .user
+                    .as_ref()
+                    .map(|u| u.vocabulary.clone())
+                    .unwrap_or_default();
+                after.insert(self.arm, chosen.gestures.clone());
+                match ProfileTemplate::builtins_for(&after).into_iter().next() {
+                    Some(t) => {
+                        self.notice = Some(format!(
+                            "decision stored, vocabulary not changed: {e}. Template {} is made \
+                             for this set: m applies it with that template's mode mapping",
+                            t.name
+                        ));
+                        self.offer = Some((d, t));
+                    }
+                    None => {
+                        self.notice = Some(format!(
+                            "decision stored, vocabulary not changed: {e} (no built-in template \
+                             is made for this set: `myoteleop vocab --apply --mapping-from FILE`)"
+                        ))
+                    }
+                }
             }
+        }
+    }
+
+    /// Applies the refused decision with the offered template's mode mapping.
+    fn apply_offer(&mut self, ctx: &mut Ctx) {
+        let Some((d, t)) = self.offer.take() else {
+            self.notice = Some("nothing to apply: m follows a set the mode mapping refused".into());
+            return;
+        };
+        match ctx.store().and_then(|s| {
+            s.apply_vocab_decision(&d, Some(&t.mapping))
+                .map_err(|e| e.to_string())
+        }) {
+            Ok(u) => {
+                self.notice = Some(format!(
+                    "stored: the {} arm's vocabulary is now {}, with the mode mapping of template {}",
+                    d.arm.name(),
+                    Gesture::list(&d.chosen),
+                    t.name
+                ));
+                ctx.user = Some(u);
+            }
+            Err(e) => self.notice = Some(e),
         }
     }
 
