@@ -102,6 +102,28 @@ impl ConfigError {
 }
 
 /// Reads `path` and deserialises it, turning parse and type errors into [`ConfigError`]s.
+/// The span of `key`'s value on its `key = value` line in the table starting at `table` (the
+/// span toml gives a table read whole as one `Spanned`), up to the next table header, so an
+/// error about one of the table's fields points at that field's line.
+pub fn value_span_in(text: &str, table: Range<usize>, key: &str) -> Option<Range<usize>> {
+    let body = text.get(table.start..)?;
+    let mut offset = table.start;
+    for (i, line) in body.split_inclusive('\n').enumerate() {
+        if i > 0 && line.trim_start().starts_with('[') {
+            break;
+        }
+        if let Some(rest) = line.trim_start().strip_prefix(key)
+            && let Some(value) = rest.trim_start().strip_prefix('=')
+        {
+            let value = value.trim_start();
+            let start = offset + line.len() - value.len();
+            return Some(start..start + value.trim_end().len());
+        }
+        offset += line.len();
+    }
+    None
+}
+
 pub fn read_toml<T: DeserializeOwned>(path: &Path) -> Result<(T, String), ConfigError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| ConfigError::general(path, "", format!("cannot read: {e}")))?;
