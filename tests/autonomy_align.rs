@@ -8,50 +8,22 @@ use myoteleop::autonomy::align::{
 };
 use myoteleop::control::MotionSpeeds;
 use myoteleop::robot::camera::CameraId;
-use myoteleop::robot::kinematics::{self, BasePose, GRASP_CENTRE_X_M, JointState};
-use myoteleop::robot::tasks::{Subgoal, Task, TaskId};
+use myoteleop::robot::kinematics::{self, BasePose, GRASP_CENTRE_X_M};
+use myoteleop::robot::tasks::{Task, TaskId};
 use myoteleop::robot::{Dof, JointCommand, ObjectId, Robot, SimRobot};
 use nalgebra::Vector3;
+
+#[path = "common/cup_fixtures.rs"]
+mod cup_fixtures;
+use cup_fixtures::beside_the_cup;
 
 const W: usize = 160;
 const H: usize = 96;
 
-/// The drink-from-cup scene with the robot where the task's plan grasps the cup from (east of
-/// the side table, facing south, arm over the table), turned by `dheading_rad` and with the
-/// lift `dlift_m` above the cup's grasp height; wrist straight out, arm in, gripper open.
-/// Returns the simulation and the plan's grasp base pose (computed by the task's own IK from
-/// the cup's true position: an independent reference for the aligned heading).
+/// [`beside_the_cup`]'s simulation and the plan's grasp base pose.
 fn at_the_side_table(seed: u64, dheading_rad: f64, dlift_m: f64) -> (SimRobot, BasePose) {
-    let task = Task::new(TaskId::DrinkFromCup, seed);
-    let sim = task.start().unwrap();
-    let grasp_base = task
-        .plan(&sim)
-        .iter()
-        .find_map(|g| match g {
-            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => {
-                Some(BasePose::new(b.x_m, b.y_m, b.heading_rad))
-            }
-            _ => None,
-        })
-        .unwrap();
-    let cup = true_centre(&sim, ObjectId::Cup);
-    let mut setup = task.setup.clone();
-    setup.base = BasePose::new(
-        grasp_base.x_m,
-        grasp_base.y_m,
-        grasp_base.heading_rad + dheading_rad,
-    );
-    // By hand: grasp centre 0.07 below the arm axis, which is 0.21 above the lift.
-    setup.joints = JointState {
-        lift_m: cup.z + 0.07 - 0.21 + dlift_m,
-        arm_m: 0.0,
-        wrist_yaw_rad: 0.0,
-        wrist_pitch_rad: 0.0,
-        wrist_roll_rad: 0.0,
-        gripper_m: 0.09,
-        ..JointState::default()
-    };
-    (SimRobot::with_config(&setup).unwrap(), grasp_base)
+    let (task, grasp_base) = beside_the_cup(seed, dheading_rad, dlift_m);
+    (task.start().unwrap(), grasp_base)
 }
 
 /// (scene seed, heading offset rad, lift offset m) of the starts near the side table: turned

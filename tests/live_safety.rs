@@ -24,6 +24,10 @@ use myoteleop::signal::acquisition::AcquisitionConfig;
 use myoteleop::signal::{SignalError, SignalSource, StreamInfo};
 use myoteleop::store::{MotionTestRecord, Store, TaskTrialRecord, User};
 
+#[path = "common/cup_fixtures.rs"]
+mod cup_fixtures;
+use cup_fixtures::beside_the_cup;
+
 /// Quiet two-sleeve frames for `ok_frames`, then a read that hangs (until released).
 struct StallingSource {
     info: StreamInfo,
@@ -478,40 +482,6 @@ struct AlignRun {
     stopped_at_ms: Option<f64>,
 }
 
-/// The drink-from-cup task started where its plan grasps the cup from, turned 0.3 rad
-/// clockwise, the lift 0.1 m above the cup's grasp height (the cup is in the head camera's view).
-fn beside_the_cup() -> Task {
-    use myoteleop::robot::kinematics::{BasePose, JointState};
-    use myoteleop::robot::tasks::Subgoal;
-    let mut task = Task::new(TaskId::DrinkFromCup, 1);
-    let sim = task.start().unwrap();
-    let grasp = task
-        .plan(&sim)
-        .iter()
-        .find_map(|g| match g {
-            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => Some(*b),
-            _ => None,
-        })
-        .unwrap();
-    let cup_z = sim
-        .object_pose(myoteleop::robot::ObjectId::Cup)
-        .unwrap()
-        .translation
-        .vector
-        .z;
-    task.setup.base = BasePose::new(grasp.x_m, grasp.y_m, grasp.heading_rad - 0.3);
-    task.setup.joints = JointState {
-        lift_m: cup_z + 0.07 - 0.21 + 0.1,
-        arm_m: 0.0,
-        wrist_yaw_rad: 0.0,
-        wrist_pitch_rad: 0.0,
-        wrist_roll_rad: 0.0,
-        gripper_m: 0.09,
-        ..JointState::default()
-    };
-    task
-}
-
 /// A paced trial, every arm confidently at rest, with or without the demo's faulty contacts:
 /// the clinician asks to align to the cup once the contacts have been judged; with `stop`, the
 /// clinician stops once the alignment has turned the base, then resumes.
@@ -542,7 +512,8 @@ fn align_then_stop(faults: bool, stop: bool) -> AlignRun {
                 per_arm: f.per_arm,
                 description: BTreeMap::new(),
             },
-            task: beside_the_cup(),
+            // turned 0.3 rad clockwise, the lift 0.1 m above the cup: the cup is in view
+            task: beside_the_cup(1, -0.3, 0.1).0,
             time_limit_s: 30.0,
             speeds: MotionSpeeds::default(),
             autonomy: myoteleop::autonomy::Condition::Align,
