@@ -285,6 +285,15 @@ fn a_screening_day_gives_the_matrix_and_the_most_separable_set() {
             .unwrap();
     let text = profile.to_string();
     assert!(text.contains(r#"["rest","fist","pinch"]"#), "{text}");
+    // every decision, refused or applied, is in the export as the store holds it
+    let decisions: Vec<Value> = std::fs::read_to_string(exported.join("vocab_decisions.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(decisions.len(), 5, "two refused, three applied");
+    assert_eq!(strings(&decisions[4]["chosen"]), ["rest", "fist", "pinch"]);
+    assert_eq!(decisions[4]["override_reason"], "fist is easy for her");
 }
 
 #[test]

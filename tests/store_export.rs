@@ -23,7 +23,7 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
 }
 
 #[test]
-fn export_writes_the_five_files_with_all_committed_data() {
+fn export_writes_the_tables_and_the_records_with_all_committed_data() {
     let (dir, _p, s) = temp_store();
     s.create_user(&user("p01")).unwrap();
     s.create_user(&user("p01-b")).unwrap();
@@ -100,12 +100,50 @@ fn export_writes_the_five_files_with_all_committed_data() {
             "trials.csv",
             "windows.csv",
             "questionnaires.csv",
-            "profile.json"
+            "profile.json",
+            "task_trials.jsonl",
+            "motion_tests.jsonl",
+            "vocab_decisions.jsonl",
+            "models.jsonl",
+            "donnings.jsonl"
         ]
     );
     assert_eq!(sum.questionnaires, 2);
     let leftovers = std::fs::read_dir(&out).unwrap().count();
-    assert_eq!(leftovers, 5, "no temporary files remain");
+    assert_eq!(leftovers, 10, "no temporary files remain");
+
+    // task trials: one JSON record a line, as stored, with the seq questionnaires refer to
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(out.join("task_trials.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(sum.task_trials, 2);
+    let stored = s.task_trials("p01", None).unwrap();
+    assert_eq!(
+        lines.len(),
+        stored.len(),
+        "the other user's are not exported"
+    );
+    for (i, (line, t)) in lines.iter().zip(&stored).enumerate() {
+        assert_eq!(line["seq"], i as u64 + 1);
+        let back: myoteleop::store::TaskTrialRecord = serde_json::from_value(line.clone()).unwrap();
+        assert_eq!(&back, t, "a lossless record");
+    }
+    assert_eq!(lines[0]["task"], "drink-from-cup");
+    assert_eq!(lines[0]["autonomy"], "align");
+    for empty in [
+        "motion_tests.jsonl",
+        "vocab_decisions.jsonl",
+        "models.jsonl",
+        "donnings.jsonl",
+    ] {
+        assert_eq!(
+            std::fs::read_to_string(out.join(empty)).unwrap(),
+            "",
+            "{empty}"
+        );
+    }
 
     let (h, rows) = read_csv(&out.join("questionnaires.csv"));
     assert_eq!(h, QUESTIONNAIRES_HEADER);

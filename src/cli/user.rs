@@ -144,8 +144,9 @@ pub struct ExportArgs {
     /// The user to export.
     #[arg(long)]
     pub user: String,
-    /// Folder to write sessions.csv, trials.csv, windows.csv, questionnaires.csv and
-    /// profile.json (the user, their days, recalibrations and model activation log) into.
+    /// Folder to write sessions.csv, trials.csv, windows.csv, questionnaires.csv, profile.json
+    /// (the user, their days, recalibrations and model activation log) and the records as JSON
+    /// Lines (task trials, Motion Tests, vocabulary decisions, models, donning checks) into.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
 }
@@ -156,12 +157,15 @@ pub fn export(a: &ExportArgs, paths: &DataPaths) -> anyhow::Result<()> {
     let s = crate::store::export_user(&store, &a.user, &a.out)
         .with_context(|| format!("exporting user {}", a.user))?;
     println!(
-        "exported user {}: {} sessions, {} trials, {} windows, {} questionnaires to {}",
+        "exported user {}: {} sessions, {} trials, {} windows, {} questionnaires, {} task \
+         trials, {} Motion Tests to {}",
         a.user,
         s.sessions,
         s.trials,
         s.windows,
         s.questionnaires,
+        s.task_trials,
+        s.motion_tests,
         s.dir.display()
     );
     Ok(())

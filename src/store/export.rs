@@ -7,6 +7,13 @@
 //!
 //! `questionnaires.csv` holds one row per SUS / NASA-TLX answering with the scores computed
 //! here, so an analysis outside needs neither the scoring rules nor a join with the trials.
+//!
+//! The records that are not tables — task trials with every command, mode change and stop,
+//! Motion Tests with their per-gesture results, vocabulary decisions with their matrices,
+//! trained models' metadata (not their weights) and donning checks — are JSON Lines, one
+//! record per line as the store holds it (the same field names as `profile.json`), with the
+//! record's `seq` within its day where other records refer to it (a questionnaire's
+//! `task_trial_seq`).
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -32,6 +39,8 @@ pub struct ExportSummary {
     pub trials: usize,
     pub windows: usize,
     pub questionnaires: usize,
+    pub task_trials: usize,
+    pub motion_tests: usize,
     /// Every file written, in writing order.
     pub files: Vec<PathBuf>,
 }
@@ -137,8 +146,26 @@ struct ProfileExport<'a> {
     model_activations: &'a [ModelActivation],
 }
 
-/// Writes `sessions.csv`, `trials.csv`, `windows.csv`, `questionnaires.csv` and `profile.json`
-/// for `user` into `out_dir` (created if missing). An unknown user is an error naming the id.
+/// A record with its seq within its day, for JSON Lines.
+#[derive(Serialize)]
+struct WithSeq<'a, T: Serialize> {
+    seq: u32,
+    #[serde(flatten)]
+    record: &'a T,
+}
+
+/// The record files, in writing order (JSON Lines; see the module docs).
+pub const RECORD_FILES: [&str; 5] = [
+    "task_trials.jsonl",
+    "motion_tests.jsonl",
+    "vocab_decisions.jsonl",
+    "models.jsonl",
+    "donnings.jsonl",
+];
+
+/// Writes `sessions.csv`, `trials.csv`, `windows.csv`, `questionnaires.csv`, `profile.json` and
+/// the [`RECORD_FILES`] for `user` into `out_dir` (created if missing). An unknown user is an
+/// error naming the id.
 pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSummary, StoreError> {
     let u = store.user(user)?.ok_or_else(|| StoreError::UnknownUser {
         id: user.to_string(),
@@ -147,6 +174,11 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
     let recalibrations = store.recalibrations(user, None)?;
     let model_activations = store.model_activations(user, None)?;
     let questionnaires = store.questionnaires_with_seq(user, None)?;
+    let task_trials = store.task_trials_with_seq(user, None)?;
+    let motion_tests = store.motion_tests(user, None)?;
+    let vocab_decisions = store.vocab_decisions(user, None)?;
+    let models = store.models(user, None)?;
+    let donnings = store.donnings(user, None)?;
     let mut sessions: Vec<(CollectionSession, Vec<Trial>)> = Vec::new();
     for s in store.sessions(user, None)? {
         let trials = store.trials(s.id)?;
@@ -274,13 +306,41 @@ pub fn export_user(store: &Store, user: &str, out_dir: &Path) -> Result<ExportSu
         w.write_all(b"\n")
     })?);
 
+    let [tt, mt, vd, md, dn] = RECORD_FILES;
+    let with_seq: Vec<WithSeq<'_, _>> = task_trials
+        .iter()
+        .map(|(seq, record)| WithSeq { seq: *seq, record })
+        .collect();
+    files.push(write_json_lines(out_dir, tt, &with_seq)?);
+    files.push(write_json_lines(out_dir, mt, &motion_tests)?);
+    files.push(write_json_lines(out_dir, vd, &vocab_decisions)?);
+    files.push(write_json_lines(out_dir, md, &models)?);
+    files.push(write_json_lines(out_dir, dn, &donnings)?);
+
     Ok(ExportSummary {
         dir: out_dir.to_path_buf(),
         sessions: sessions.len(),
         trials: sessions.iter().map(|(_, t)| t.len()).sum(),
         windows,
         questionnaires: questionnaires.len(),
+        task_trials: task_trials.len(),
+        motion_tests: motion_tests.len(),
         files,
+    })
+}
+
+/// `records` as JSON Lines into `dir/name`, atomically.
+fn write_json_lines<T: Serialize>(
+    dir: &Path,
+    name: &str,
+    records: &[T],
+) -> Result<PathBuf, StoreError> {
+    write_atomic(dir, name, |w| {
+        for r in records {
+            serde_json::to_writer(&mut *w, r)?;
+            w.write_all(b"\n")?;
+        }
+        Ok(())
     })
 }
 

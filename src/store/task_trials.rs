@@ -107,6 +107,21 @@ impl Store {
         self.append_per_day(&self.inner.task_trials, "task trial", &t.user, t.date, t)
     }
 
+    /// [`Store::task_trials`] with each trial's seq within its day (what questionnaires refer to).
+    pub fn task_trials_with_seq(
+        &self,
+        user: &str,
+        date: Option<NaiveDate>,
+    ) -> Result<Vec<(u32, TaskTrialRecord)>, StoreError> {
+        self.scan_per_day_with_seq(
+            &self.inner.task_trials,
+            "task trial",
+            super::schema::tree::TASK_TRIALS,
+            user,
+            date,
+        )
+    }
+
     /// A user's task trials, of one day or all days, in order.
     pub fn task_trials(
         &self,
