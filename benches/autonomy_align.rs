@@ -8,37 +8,16 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use myoteleop::autonomy::align::{AlignParams, Aligner, DetectorParams, align_config, detect};
 use myoteleop::control::MotionSpeeds;
 use myoteleop::robot::camera::CameraId;
-use myoteleop::robot::kinematics::{self, BasePose, JointState};
-use myoteleop::robot::tasks::{Subgoal, Task, TaskId};
+use myoteleop::robot::kinematics;
 use myoteleop::robot::{JointCommand, ObjectId, Robot, SimRobot};
+
+#[path = "../tests/common/cup_fixtures.rs"]
+mod cup_fixtures;
+use cup_fixtures::beside_the_cup;
 
 /// The drink-from-cup scene with the robot at the plan's grasp spot, turned 0.3 rad away.
 fn scene() -> SimRobot {
-    let task = Task::new(TaskId::DrinkFromCup, 1);
-    let sim = task.start().unwrap();
-    let b = task
-        .plan(&sim)
-        .iter()
-        .find_map(|g| match g {
-            Subgoal::DriveTo(b) if b.tol_m <= 0.01 => {
-                Some(BasePose::new(b.x_m, b.y_m, b.heading_rad))
-            }
-            _ => None,
-        })
-        .unwrap();
-    let cup = sim.object_pose(ObjectId::Cup).unwrap().translation.vector;
-    let mut setup = task.setup.clone();
-    setup.base = BasePose::new(b.x_m, b.y_m, b.heading_rad - 0.3);
-    setup.joints = JointState {
-        lift_m: cup.z - 0.14 + 0.1,
-        arm_m: 0.0,
-        wrist_yaw_rad: 0.0,
-        wrist_pitch_rad: 0.0,
-        wrist_roll_rad: 0.0,
-        gripper_m: 0.09,
-        ..JointState::default()
-    };
-    SimRobot::with_config(&setup).unwrap()
+    beside_the_cup(1, -0.3, 0.1).0.start().unwrap()
 }
 
 fn align(c: &mut Criterion) {
