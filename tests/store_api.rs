@@ -398,6 +398,23 @@ fn a_path_that_is_not_a_database_is_refused_and_left_as_it_was() {
         "{e}"
     );
     assert_eq!(std::fs::read_to_string(&script).unwrap(), "#!/bin/sh\n");
+    // a folder that has a `db` among the user's own files but no sled conf: sled would replace
+    // a `db` it cannot read, so it is refused and the files stay as they were
+    let mixed = dir.path().join("project");
+    std::fs::create_dir(&mixed).unwrap();
+    std::fs::write(mixed.join("db"), "my sqlite dump").unwrap();
+    std::fs::write(mixed.join("notes.txt"), "keep").unwrap();
+    let e = Store::open(&mixed).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("project is a folder without a sled database's conf file"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(mixed.join("db")).unwrap(),
+        "my sqlite dump"
+    );
+    assert_eq!(std::fs::read_dir(&mixed).unwrap().count(), 2);
     // an empty folder is a new database; a database keeps a stranger's file as it was
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty).unwrap();

@@ -202,10 +202,11 @@ fn is_sled_entry(name: &std::ffi::OsStr) -> bool {
     matches!(name.as_ref(), "conf" | "db" | "blobs") || name.starts_with("snap.")
 }
 
-/// Refuses a path that exists and is not a database folder: a file, or a folder with files of
-/// its own and none of sled's (opening it would write sled's files among them, and
+/// Refuses a path that exists and is not a database folder: a file, a folder with files of
+/// its own and none of sled's, or one without sled's `conf` (opening it would write sled's
+/// files among the user's — sled replaces a `db` file it cannot read with a fresh one — and
 /// [`secure`] would change their permissions). A missing path or an empty folder is a new
-/// database.
+/// database; a database folder may hold a stranger's file, which is left alone.
 fn refuse_foreign(path: &Path) -> Result<(), StoreError> {
     let Ok(meta) = std::fs::metadata(path) else {
         return Ok(());
@@ -230,6 +231,13 @@ fn refuse_foreign(path: &Path) -> Result<(), StoreError> {
     let sled = entries.iter().any(|n| n == "conf" || n == "db");
     if !entries.is_empty() && !sled {
         return refuse("a folder of other files");
+    }
+    // sled's `conf` opens its folder: without it (or with one that is not sled's) this is not
+    // a database, and sled would write a fresh one, replacing a `db` file it cannot read
+    let conf_is_sleds =
+        std::fs::read(path.join("conf")).is_ok_and(|c| c.starts_with(b"segment_size:"));
+    if !entries.is_empty() && !conf_is_sleds {
+        return refuse("a folder without a sled database's conf file");
     }
     Ok(())
 }
