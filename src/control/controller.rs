@@ -198,7 +198,7 @@ impl Controller {
                 problem,
             });
         }
-        let problems = mapping.problems(|arm| vocabulary.get(&arm).cloned().unwrap_or_default());
+        let problems = mapping.problems(vocabulary);
         if !problems.is_empty() {
             return Err(ControllerError::Mapping(problems.join("; ")));
         }

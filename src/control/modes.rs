@@ -2,7 +2,7 @@
 //! degrees of freedom are split into three modes (the paper's Arm+Drive, Arm+Gripper, Wrist);
 //! the user cycles through them.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
 use serde::{Deserialize, Serialize};
@@ -189,8 +189,9 @@ impl ModeMapping {
     }
 
     /// Problems, each as one sentence: rest bound to a motion, a gesture outside the arm's
-    /// vocabulary, or the same gesture bound twice in one mode.
-    pub fn problems(&self, vocabulary: impl Fn(Arm) -> Vec<Gesture>) -> Vec<String> {
+    /// vocabulary (an arm missing from `vocabulary` has none), or the same gesture bound twice
+    /// in one mode.
+    pub fn problems(&self, vocabulary: &BTreeMap<Arm, Vec<Gesture>>) -> Vec<String> {
         let mut out = Vec::new();
         let mut seen = BTreeSet::new();
         for b in &self.bindings {
@@ -202,7 +203,10 @@ impl ModeMapping {
                     b.motion
                 ));
             }
-            if !vocabulary(b.arm).contains(&b.gesture) {
+            if !vocabulary
+                .get(&b.arm)
+                .is_some_and(|v| v.contains(&b.gesture))
+            {
                 out.push(format!(
                     "{} mode binds {} on the {} arm, which is not in that arm's vocabulary",
                     b.mode,
@@ -248,7 +252,10 @@ mod tests {
             m.motion(Mode::Wrist, Arm::Left, Gesture::WristFlexion),
             Some(Motion::WristPitchDown)
         );
-        let p = m.problems(|_| vec![Gesture::Rest, Gesture::WristFlexion]);
+        let p = m.problems(&BTreeMap::from([(
+            Arm::Left,
+            vec![Gesture::Rest, Gesture::WristFlexion],
+        )]));
         assert_eq!(p.len(), 3, "{p:?}");
         assert!(p.iter().any(|s| s.contains("twice")));
         assert!(p.iter().any(|s| s.contains("rest must stop")));

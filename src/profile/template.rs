@@ -140,10 +140,7 @@ impl ProfileTemplate {
             .iter()
             .filter_map(|(n, _)| Self::builtin(n))
             .filter(|t| {
-                as_sets(&t.vocabulary) == wanted
-                    && t.mapping
-                        .problems(|arm| vocabulary.get(&arm).cloned().unwrap_or_default())
-                        .is_empty()
+                as_sets(&t.vocabulary) == wanted && t.mapping.problems(vocabulary).is_empty()
             })
             .collect();
         out.sort_by_key(|t| t.name == "demo");
@@ -235,7 +232,7 @@ impl ProfileTemplate {
             let single = ModeMapping {
                 bindings: mapping.bindings[..=i].to_vec(),
             };
-            let problems = single.problems(|a| vocabulary.get(&a).cloned().unwrap_or_default());
+            let problems = single.problems(&vocabulary);
             if let Some(p) = problems.into_iter().find(|p| {
                 // report each problem at the binding that introduces it
                 p.contains(b.get_ref().gesture.name())

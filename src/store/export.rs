@@ -403,11 +403,7 @@ fn opt<T: ToString>(v: Option<T>) -> String {
 }
 
 fn create_dir(dir: &Path) -> Result<(), StoreError> {
-    let mut b = std::fs::DirBuilder::new();
-    b.recursive(true);
-    #[cfg(unix)]
-    std::os::unix::fs::DirBuilderExt::mode(&mut b, 0o700);
-    b.create(dir).map_err(|source| StoreError::Io {
+    crate::paths::create_private_dir(dir).map_err(|source| StoreError::Io {
         path: dir.to_path_buf(),
         source,
     })

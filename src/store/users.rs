@@ -86,7 +86,7 @@ impl Store {
         let mut u = self
             .user(id)?
             .ok_or_else(|| StoreError::UnknownUser { id: id.to_string() })?;
-        let problems = mapping.problems(|arm| u.vocabulary.get(&arm).cloned().unwrap_or_default());
+        let problems = mapping.problems(&u.vocabulary);
         if !problems.is_empty() {
             let vocab: Vec<String> = u
                 .vocabulary

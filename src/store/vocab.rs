@@ -173,9 +173,7 @@ impl Store {
         if let Some(m) = mapping {
             u.mapping = m.clone();
         }
-        let problems = u
-            .mapping
-            .problems(|arm| u.vocabulary.get(&arm).cloned().unwrap_or_default());
+        let problems = u.mapping.problems(&u.vocabulary);
         if !problems.is_empty() {
             return Err(StoreError::Invalid(format!(
                 "the {} arm's vocabulary {} does not fit the mode mapping ({}); apply it with \
